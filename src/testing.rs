@@ -131,3 +131,47 @@ pub fn random_packing(n: usize, spacing: f64, speed: f64, seed: u64) -> Particle
     }
     p
 }
+
+/// A dense packing for benchmarks: `n` grains of radius `R (1 ± 0.05 %)` (R = 5 mm, 8000 kg/m³)
+/// on a face-centred cubic lattice whose nearest-neighbour distance is `2R (1 − 5·10⁻⁴)`, so that
+/// neighbours overlap by 0-10 µm, as under the weight of a hopper packing (larger overlaps make
+/// the contacts stiffer than the time-step advice assumes), with random velocities up to
+/// 0.1 m/s, from `seed`; and the six plane walls of the box around it (the box touches the outer
+/// grains). A stand-in for a settled hopper that takes no time to make: up to 12 contacts per
+/// grain where a random packing has about 6.
+pub fn packed_box(n: usize, seed: u64) -> (Particles, Vec<Wall>) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let r = 5e-3;
+    let a = 2.0 * r * (1.0 - 5e-4) * std::f64::consts::SQRT_2; // cubic cell side (m)
+    let cells = ((n as f64) / 4.0).cbrt().ceil() as usize;
+    let basis = [Vec3::zeros(), Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, 0.5, 0.5)];
+    let sym = |rng: &mut rand_chacha::ChaCha8Rng| 2.0 * rng.r#gen::<f64>() - 1.0;
+    let mut p = Particles::new(false);
+    'fill: for l in 0..cells {
+        for j in 0..cells {
+            for i in 0..cells {
+                for b in &basis {
+                    if p.len() == n {
+                        break 'fill;
+                    }
+                    let pos = (Vec3::new(i as f64, j as f64, l as f64) + b) * a + Vec3::repeat(r);
+                    let vel = Vec3::new(sym(&mut rng), sym(&mut rng), sym(&mut rng)) * 0.1;
+                    let radius = r * (1.0 + 5e-4 * sym(&mut rng));
+                    p.push_sphere(pos, vel, Vec3::zeros(), radius, 8000.0).expect("valid grain");
+                }
+            }
+        }
+    }
+    let top = cells as f64 * a + r;
+    let plane = |name: &str, point: Vec3, normal: Vec3| Wall::new(name, WallShape::Plane { point, normal });
+    let walls = vec![
+        plane("x-", Vec3::zeros(), Vec3::x()),
+        plane("y-", Vec3::zeros(), Vec3::y()),
+        plane("z-", Vec3::zeros(), Vec3::z()),
+        plane("x+", Vec3::repeat(top), -Vec3::x()),
+        plane("y+", Vec3::repeat(top), -Vec3::y()),
+        plane("z+", Vec3::repeat(top), -Vec3::z()),
+    ];
+    (p, walls)
+}
