@@ -119,6 +119,15 @@ impl NeighbourList {
         self.rebuild_reordered(particles, walls, &order);
     }
 
+    /// Remove the grains flagged in `remove` (one flag per grain) and rebuild, carrying the history
+    /// of the pairs between the grains that stay. The history must be keyed by the ids of the grains
+    /// *before* the removal shifts the indices, which a later rebuild could no longer do.
+    pub fn rebuild_removing(&mut self, particles: &mut Particles, walls: &[Wall], remove: &[bool]) {
+        let carry = self.carry(particles);
+        particles.remove(remove);
+        self.build(particles, walls, carry);
+    }
+
     /// Reorder the grains (new grain k is old grain `order[k]`) and rebuild, carrying the history.
     pub fn rebuild_reordered(&mut self, particles: &mut Particles, walls: &[Wall], order: &[usize]) {
         let carry = self.carry(particles);

@@ -289,8 +289,7 @@ impl<L: ContactLaw> Run<L> {
             for &k in &fallen {
                 remove[k] = true;
             }
-            p.remove(&remove);
-            self.world.neighbours.stale = true;
+            self.world.remove_grains(&remove);
             self.reinserted += fallen.len() as u64;
         }
     }

@@ -272,6 +272,12 @@ impl<L: ContactLaw> World<L> {
         });
     }
 
+    /// Remove the grains flagged in `remove` (one flag per grain, e.g. those that left through the
+    /// orifice), keeping the contact history of the others.
+    pub fn remove_grains(&mut self, remove: &[bool]) {
+        self.neighbours.rebuild_removing(&mut self.particles, &self.walls, remove);
+    }
+
     /// Total force (N) that the grains exert on the wall with index `w`, summed over contacts at
     /// the last force evaluation.
     pub fn wall_force(&self, w: usize) -> Vec3 {

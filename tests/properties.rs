@@ -244,3 +244,43 @@ fn reordering_grains_does_not_change_the_physics_with_walls() {
     println!("with walls: largest position difference {worst:.3e} m ({wall_contacts} wall contacts)");
     assert!(worst < 1e-12, "{worst}");
 }
+
+/// Removing grains (those that left through the orifice) must not disturb the others: a packing
+/// with 16 isolated grains interleaved in its index order, run with and without removing them at
+/// step 500. The isolated grains touch nothing, so the two runs must agree to rounding (the same
+/// 1e-9 of the travel as above); a history keyed by the shifted indices instead of the ids would
+/// hand the springs to the wrong pairs and change the tangential forces at O(1).
+#[test]
+fn removing_grains_keeps_the_history_of_the_others() {
+    let dense = random_packing(64, 9.8e-3, 0.5, 11);
+    let mut p = Particles::new(false);
+    let mut isolated = Vec::new();
+    for k in 0..dense.len() {
+        p.push_sphere(dense.position[k], dense.velocity[k], dense.omega[k], dense.radius[k], 8000.0).unwrap();
+        if k % 4 == 1 {
+            let far = Vec3::new(1.0 + 0.1 * k as f64, 0.0, 0.0);
+            isolated.push(p.push_sphere(far, Vec3::zeros(), Vec3::zeros(), 5e-3, 8000.0).unwrap());
+        }
+    }
+    let mut a = World::new(p, Vec::new(), ThesisContact::THESIS, Vec3::zeros(), 1e-6, GEAR, 1e-3).unwrap();
+    let mut b = a.clone();
+    let start: Vec<Vec3> = a.particles.position.clone();
+    for step in 0..3000 {
+        a.step().unwrap();
+        b.step().unwrap();
+        if step == 500 {
+            let remove: Vec<bool> = b.particles.id.iter().map(|&id| isolated.contains(&(id as usize))).collect();
+            b.remove_grains(&remove);
+        }
+    }
+    assert_eq!(b.particles.len(), 64);
+    assert!(a.contact_count() > 0, "the test must exercise contacts");
+    let travel = a.particles.position.iter().zip(&start).map(|(x, s)| (x - s).norm()).fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for k in 0..b.particles.len() {
+        let id = b.particles.id[k] as usize;
+        worst = worst.max((b.particles.position[k] - a.particles.position[id]).norm());
+    }
+    println!("after removal: largest position difference {worst:.3e} m of {travel:.3e} m travelled");
+    assert!(worst < 1e-9 * travel, "{worst} vs {travel}");
+}
