@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod analyze;
+pub mod bench;
 pub mod contact;
 pub mod error;
 pub mod integrate;

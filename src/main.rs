@@ -78,18 +78,11 @@ enum Command {
         #[arg(long, requires = "live")]
         store: bool,
     },
-    /// Throughput of the engine: grain-steps per second with and without sorting the grains by cell,
-    /// measured alternately on the same state in one run, and their ratio.
+    /// Benchmarks with their tables: `sablier bench sort|threads|sizes|stability|accuracy|liggghts`
+    /// (docs/performance.md). Timings are ratios measured in one run.
     Bench {
-        /// Grains (the thesis hopper geometry, random fill).
-        #[arg(long, default_value_t = 20_000)]
-        grains: usize,
-        /// Warm-up steps before measuring (the grains start to fall and touch).
-        #[arg(long, default_value_t = 3_000)]
-        warmup: u64,
-        /// Steps per measurement; 5 alternating rounds of each variant.
-        #[arg(long, default_value_t = 1_000)]
-        steps: u64,
+        #[command(subcommand)]
+        what: BenchKind,
     },
     /// Validate a scene, print the time-step advice and the estimated cost; run nothing.
     Check {
@@ -101,6 +94,54 @@ enum Command {
     },
 }
 
+#[derive(Subcommand)]
+enum BenchKind {
+    /// Grain-steps per second with and without sorting the grains by cell, alternately on the same
+    /// state, and their ratio.
+    Sort {
+        /// Grains (the thesis hopper geometry, random fill).
+        #[arg(long, default_value_t = 20_000)]
+        grains: usize,
+        /// Warm-up steps before measuring (the grains start to fall and touch).
+        #[arg(long, default_value_t = 3_000)]
+        warmup: u64,
+        /// Steps per measurement; 5 alternating rounds of each variant.
+        #[arg(long, default_value_t = 1_000)]
+        steps: u64,
+    },
+    /// Parallel efficiency on a packed box for 1..N threads, and bit-identity of the results.
+    Threads {
+        /// Grains.
+        #[arg(long, default_value_t = 20_000)]
+        grains: usize,
+        /// Steps per round (3 rounds per thread count, alternating).
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+        /// Largest thread count (default: all cores).
+        #[arg(long)]
+        max_threads: Option<usize>,
+    },
+    /// Grain-steps per second and memory per grain for packed boxes of 1e3, 1e4 and 1e5 grains.
+    Sizes {
+        /// Grain-steps per size.
+        #[arg(long, default_value_t = 2e7)]
+        grain_steps: f64,
+    },
+    /// Time step pushed up to and past the advised limit for three models and both integrators.
+    Stability,
+    /// Work-precision: collision errors against the cost of a simulated second, per integrator and dt.
+    Accuracy,
+    /// Throughput of LIGGGHTS and sablier on the same packed box, one thread each (needs `liggghts`).
+    Liggghts {
+        /// Grains.
+        #[arg(long, default_value_t = 20_000)]
+        grains: usize,
+        /// Steps.
+        #[arg(long, default_value_t = 2_000)]
+        steps: u64,
+    },
+}
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -109,7 +150,14 @@ fn main() {
                 Some(dir) => resume_run(&dir, quiet),
                 None => new_run(scene, &sets, out, overwrite, force, seed, quiet),
             }),
-        Command::Bench { grains, warmup, steps } => bench(grains, warmup, steps),
+        Command::Bench { what } => match what {
+            BenchKind::Sort { grains, warmup, steps } => bench(grains, warmup, steps),
+            BenchKind::Threads { grains, steps, max_threads } => bench_threads(grains, steps, max_threads),
+            BenchKind::Sizes { grain_steps } => bench_sizes(grain_steps),
+            BenchKind::Stability => bench_stability(),
+            BenchKind::Accuracy => bench_accuracy(),
+            BenchKind::Liggghts { grains, steps } => bench_liggghts(grains, steps),
+        },
         Command::Analyze { run } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
             println!(
                 "{} snapshots ({:.3}-{:.3} s): v_c exponent {}, v_w exponent {}, I_LMF {:.3}-{:.3}, I_MF {:.3}, α plateau {:.2}, \
@@ -220,10 +268,11 @@ fn validate(code: &str, case: &str, live: bool, store: bool) -> Result<i32, Erro
         return Err(Error::invalid("code", code, "liggghts"));
     }
     let families: &[&str] = match case {
-        "all" => &["collisions", "incline"],
+        "all" => &["collisions", "incline", "hopper"],
         "collisions" => &["collisions"],
         "incline" => &["incline"],
-        _ => return Err(Error::invalid("case", case, "collisions, incline or all")),
+        "hopper" => &["hopper"],
+        _ => return Err(Error::invalid("case", case, "collisions, incline, hopper or all")),
     };
     let mut failures = 0;
     for &family in families {
@@ -244,6 +293,34 @@ fn validate(code: &str, case: &str, live: bool, store: bool) -> Result<i32, Erro
                     let mut rows = Vec::new();
                     for c in liggghts::collision_cases() {
                         rows.extend(liggghts::compare(&c, &liggghts::run_sablier(&c)?, reference, COLLISION_TOLERANCE));
+                    }
+                    Ok(rows)
+                }),
+            ),
+            "hopper" => (
+                Box::new(move || {
+                    use sablier::validate::hopper;
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in hopper::hopper_cases() {
+                        println!("hopper: LIGGGHTS on {} ({} grains) ...", c.name, c.grains);
+                        let (rec, v) = hopper::run_liggghts_hopper(&c, &work.join(&c.name))?;
+                        version = v;
+                        rows.extend(hopper::reference_rows(&c, &hopper::quantities(&c, &rec)?));
+                    }
+                    Ok((rows, version))
+                }),
+                Box::new(|reference: &Reference| {
+                    use sablier::validate::hopper;
+                    let mut rows = Vec::new();
+                    for c in hopper::hopper_cases() {
+                        println!("hopper: sablier on {} ({} grains, 1 thread) ...", c.name, c.grains);
+                        let ours = hopper::sablier_side(&c, true)?;
+                        rows.extend(hopper::compare_settling(&c, &ours, reference));
+                        rows.extend(hopper::compare_discharge(&c, &ours[0], reference));
+                        rows.extend(hopper::compare_run_time(&c, &ours[0], reference));
+                        let files = hopper::plots(&c, &ours[0], reference, Path::new("validation/results"))?;
+                        println!("  {} plots in validation/results/", files.len());
                     }
                     Ok(rows)
                 }),
@@ -297,6 +374,9 @@ fn validate_family(
         let (fresh, version) = live_run()?;
         let mut drift = 0;
         for (c, q, x) in &fresh {
+            if q.starts_with("walltime") {
+                continue; // run times vary from run to run
+            }
             match stored.iter().find(|(sc, sq, _)| sc == c && sq == q) {
                 Some((_, _, y)) if (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1e-30) => {}
                 other => {
@@ -417,6 +497,177 @@ fn bench(grains: usize, warmup: u64, steps: u64) -> Result<i32, Error> {
     Ok(0)
 }
 
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{cpu}, {cores} cores, {}", chrono_free_date())
+}
+
+fn bench_threads(grains: usize, steps: u64, max_threads: Option<usize>) -> Result<i32, Error> {
+    let max = max_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!(
+        "bench threads: packed box of {grains} grains, thesis law, Gear-5, dt 1e-6 s, {steps} steps x 3 rounds ({})",
+        machine()
+    );
+    println!("| threads | grain-steps/s | speed-up | efficiency | same bits as 1 thread |\n|---|---|---|---|---|");
+    let rows = sablier::bench::threads(grains, steps, max)?;
+    for r in &rows {
+        println!(
+            "| {} | {:.3e} | {:.2} | {:.0} % | {} |",
+            r.threads,
+            r.grain_steps_per_s,
+            r.speedup,
+            100.0 * r.efficiency,
+            if r.identical { "yes" } else { "NO" }
+        );
+    }
+    Ok(if rows.iter().all(|r| r.identical) { 0 } else { 1 })
+}
+
+fn bench_sizes(grain_steps: f64) -> Result<i32, Error> {
+    println!(
+        "bench sizes: packed boxes, thesis law, Gear-5, dt 1e-6 s, {} threads, ~{grain_steps:.0e} grain-steps each ({})",
+        rayon::current_num_threads(),
+        machine()
+    );
+    println!(
+        "| grains | grain-steps/s | relative to 1e4 | heap bytes per grain | contacts per grain |\n|---|---|---|---|---|"
+    );
+    let rows = sablier::bench::sizes(&[1_000, 10_000, 100_000], grain_steps)?;
+    let mid = rows[1].grain_steps_per_s;
+    for r in &rows {
+        println!(
+            "| {} | {:.3e} | {:.2} | {:.0} | {:.2} |",
+            r.grains,
+            r.grain_steps_per_s,
+            r.grain_steps_per_s / mid,
+            r.bytes_per_grain,
+            r.contacts_per_grain
+        );
+    }
+    Ok(0)
+}
+
+fn bench_stability() -> Result<i32, Error> {
+    use sablier::bench::{STABILITY_FACTORS, stability};
+    println!(
+        "bench stability: head-on grain-grain collisions (R = 5 mm, 8000 kg/m³), dt = f x the advised limit, f in {STABILITY_FACTORS:?} ({})",
+        machine()
+    );
+    println!(
+        "| model | integrator | impact speed (m/s) | advised limit (s) | largest dt within 1 % of converged e (s) | first failing dt (s) | failing dt / limit |\n|---|---|---|---|---|---|---|"
+    );
+    for r in stability()? {
+        let f = |x: Option<f64>| x.map_or("none swept".into(), |v| format!("{v:.3e}"));
+        println!(
+            "| {} | {} | {} | {:.3e} | {} | {} | {} |",
+            r.model.name(),
+            r.integrator,
+            r.speed,
+            r.predicted,
+            f(r.accurate_to),
+            f(r.fails_at),
+            r.fails_at.map_or("> 5".into(), |v| format!("{:.2}", v / r.predicted))
+        );
+    }
+    Ok(0)
+}
+
+fn bench_accuracy() -> Result<i32, Error> {
+    use sablier::bench::{Model, accuracy, cheapest};
+    println!(
+        "bench accuracy: head-on collision at the impact speed against dt = limit/1024 (Gear-5); cost = measured step time on a 2,000-grain packed box x 1/dt ({})",
+        machine()
+    );
+    let points = accuracy()?;
+    println!(
+        "| model | integrator | dt (s) | restitution error | duration error | wall s per simulated s (2,000 grains) |\n|---|---|---|---|---|---|"
+    );
+    for p in &points {
+        println!(
+            "| {} | {} | {:.3e} | {:.2e} | {:.2e} | {:.3e} |",
+            p.model.name(),
+            p.integrator,
+            p.dt,
+            p.restitution_error,
+            p.duration_error,
+            p.cost_per_simulated_second
+        );
+    }
+    println!("\ncheapest combination per error target:\n| model | 1 % | 0.1 % | 0.01 % |\n|---|---|---|---|");
+    for m in Model::ALL {
+        let c = |t: f64| {
+            cheapest(&points, m, t).map_or("none".into(), |p| {
+                format!("{} dt {:.2e} s ({:.1} s/s)", p.integrator, p.dt, p.cost_per_simulated_second)
+            })
+        };
+        println!("| {} | {} | {} | {} |", m.name(), c(1e-2), c(1e-3), c(1e-4));
+    }
+    let dir = Path::new("validation/results");
+    if sablier::analyze::plots::font_available() {
+        use sablier::analyze::plots::{Series, palette, xy};
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+        let mut series = Vec::new();
+        for (k, m) in Model::ALL.iter().enumerate() {
+            for (j, i) in ["gear5", "verlet"].iter().enumerate() {
+                let pts: Vec<(f64, f64)> = points
+                    .iter()
+                    .filter(|p| p.model == *m && p.integrator == *i)
+                    .map(|p| {
+                        (
+                            p.cost_per_simulated_second.log10(),
+                            p.restitution_error.max(p.duration_error).max(1e-16).log10(),
+                        )
+                    })
+                    .collect();
+                series.push(Series {
+                    name: format!("{} {i}", m.name()),
+                    points: pts,
+                    color: palette(2 * k + j),
+                    markers: j == 1,
+                    errors: vec![],
+                });
+            }
+        }
+        let files = xy(
+            &dir.join("work_precision"),
+            "work-precision: head-on collision",
+            "log10 wall s per simulated s (2,000 grains)",
+            "log10 max(restitution, duration) relative error",
+            &series,
+        )
+        .map_err(|e| Error::Io { path: dir.display().to_string(), source: std::io::Error::other(e) })?;
+        println!("plot: {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
+    }
+    Ok(0)
+}
+
+fn bench_liggghts(grains: usize, steps: u64) -> Result<i32, Error> {
+    let t = sablier::bench::liggghts_throughput(grains, steps, Path::new("validation/scratch/bench"))?;
+    println!(
+        "bench liggghts: packed box of {} grains, hertz tangential history, 6 plane walls, dt 1e-5 s, {} steps, one thread each ({})",
+        t.grains,
+        t.steps,
+        machine()
+    );
+    println!("{}", t.version);
+    println!(
+        "| code | grain-steps/s |\n|---|---|\n| LIGGGHTS (pair {:.0} % of its loop) | {:.3e} |\n| sablier | {:.3e} |\n| ratio sablier/LIGGGHTS | {:.2} |",
+        100.0 * t.liggghts_pair_fraction,
+        t.liggghts,
+        t.sablier,
+        t.sablier / t.liggghts
+    );
+    Ok(0)
+}
+
 fn free_folder(base: PathBuf) -> PathBuf {
     if !base.exists() {
         return base;
@@ -532,66 +783,74 @@ fn drive<L: ContactLaw + LawTag>(
     let mut last_log_permille = 0;
     let mut last_log = Instant::now();
     let mut phase = run.phase;
-    while !run.finished() {
-        let due = match run.step() {
-            Ok(d) => d,
-            Err(e) => {
-                bar.abandon();
-                append_log(&dir, &format!("error: {e}\n"));
-                return Err(e);
-            }
-        };
-        writer.write(&run, &due)?;
-        if run.phase != phase {
-            phase = run.phase;
-            let msg = match phase {
-                Phase::Discharging => format!(
-                    "t = {:.4} s: orifice opened (kinetic energy {:.3e} J, packing fraction {})\n",
-                    run.world.time,
-                    run.world.particles.kinetic_energy(),
-                    run.packing_fraction.map_or("n/a".into(), |p| format!("{p:.3}"))
-                ),
-                _ => format!("t = {:.4} s: discharge over\n", run.world.time),
+    // The time loop runs inside the thread pool, so that a step's parallel loops run inline on this
+    // worker when they are too small to split, instead of waking a worker for each.
+    let outcome = rayon::scope(|_| -> Result<Option<i32>, Error> {
+        while !run.finished() {
+            let due = match run.step() {
+                Ok(d) => d,
+                Err(e) => {
+                    bar.abandon();
+                    append_log(&dir, &format!("error: {e}\n"));
+                    return Err(e);
+                }
             };
-            bar.println(msg.trim_end());
-            append_log(&dir, &msg);
-        }
-        if interrupted.load(Ordering::Relaxed) {
-            writer.tables(&run)?;
-            checkpoint::write(&dir.join("checkpoint.bin"), &run)?;
-            bar.abandon();
-            let msg = format!(
-                "interrupted at t = {:.4} s (step {}); checkpoint written: resume with `sablier run --resume {}`\n",
-                run.world.time,
-                run.world.step_count,
-                dir.display()
-            );
-            eprint!("{msg}");
-            append_log(&dir, &msg);
-            return Ok(130);
-        }
-        if last_report.elapsed().as_secs_f64() > 0.5 {
-            last_report = Instant::now();
-            let end = run.end_time();
-            let permille = ((run.world.time / end) * 1000.0) as u64;
-            let rate = (run.world.step_count - start_step) as f64 / start.elapsed().as_secs_f64();
-            let flow = run.recent_rate(0.1).map_or(String::from("closed"), |w| format!("{w:.3} kg/s"));
-            let msg = format!("t = {:.3}/{:.3} s  {:.0} steps/s  outflow {flow}", run.world.time, end, rate);
-            bar.set_position(permille.min(1000));
-            bar.set_message(msg.clone());
-            // The log (and stdout when no progress bar can be drawn) gets a line every 5 % of the run
-            // or every minute, whichever comes first.
-            if permille >= last_log_permille + 50 || last_log.elapsed().as_secs() >= 60 {
-                last_log_permille = permille;
-                last_log = Instant::now();
-                let eta = (end - run.world.time) / run.world.dt / rate;
-                let line = format!("{msg}  ETA {eta:.0} s\n");
-                append_log(&dir, &line);
-                if !quiet && bar.is_hidden() {
-                    print!("{line}");
+            writer.write(&run, &due)?;
+            if run.phase != phase {
+                phase = run.phase;
+                let msg = match phase {
+                    Phase::Discharging => format!(
+                        "t = {:.4} s: orifice opened (kinetic energy {:.3e} J, packing fraction {})\n",
+                        run.world.time,
+                        run.world.particles.kinetic_energy(),
+                        run.packing_fraction.map_or("n/a".into(), |p| format!("{p:.3}"))
+                    ),
+                    _ => format!("t = {:.4} s: discharge over\n", run.world.time),
+                };
+                bar.println(msg.trim_end());
+                append_log(&dir, &msg);
+            }
+            if interrupted.load(Ordering::Relaxed) {
+                writer.tables(&run)?;
+                checkpoint::write(&dir.join("checkpoint.bin"), &run)?;
+                bar.abandon();
+                let msg = format!(
+                    "interrupted at t = {:.4} s (step {}); checkpoint written: resume with `sablier run --resume {}`\n",
+                    run.world.time,
+                    run.world.step_count,
+                    dir.display()
+                );
+                eprint!("{msg}");
+                append_log(&dir, &msg);
+                return Ok(Some(130));
+            }
+            if last_report.elapsed().as_secs_f64() > 0.5 {
+                last_report = Instant::now();
+                let end = run.end_time();
+                let permille = ((run.world.time / end) * 1000.0) as u64;
+                let rate = (run.world.step_count - start_step) as f64 / start.elapsed().as_secs_f64();
+                let flow = run.recent_rate(0.1).map_or(String::from("closed"), |w| format!("{w:.3} kg/s"));
+                let msg = format!("t = {:.3}/{:.3} s  {:.0} steps/s  outflow {flow}", run.world.time, end, rate);
+                bar.set_position(permille.min(1000));
+                bar.set_message(msg.clone());
+                // The log (and stdout when no progress bar can be drawn) gets a line every 5 % of the run
+                // or every minute, whichever comes first.
+                if permille >= last_log_permille + 50 || last_log.elapsed().as_secs() >= 60 {
+                    last_log_permille = permille;
+                    last_log = Instant::now();
+                    let eta = (end - run.world.time) / run.world.dt / rate;
+                    let line = format!("{msg}  ETA {eta:.0} s\n");
+                    append_log(&dir, &line);
+                    if !quiet && bar.is_hidden() {
+                        print!("{line}");
+                    }
                 }
             }
         }
+        Ok(None)
+    })?;
+    if let Some(code) = outcome {
+        return Ok(code);
     }
     bar.finish_and_clear();
     writer.tables(&run)?;

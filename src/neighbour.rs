@@ -64,6 +64,11 @@ impl NeighbourList {
         Self { skin, stale: true, ..Default::default() }
     }
 
+    /// Length of the stored reference positions (one per grain after a build).
+    pub fn reference_len(&self) -> usize {
+        self.reference.capacity()
+    }
+
     /// True when the list must be rebuilt: some grain moved more than half the skin since the
     /// last build, the grain count changed, or the list was marked stale.
     pub fn needs_rebuild(&self, particles: &Particles) -> bool {

@@ -78,36 +78,40 @@ pub fn head_on<L: ContactLaw>(
             None => p.velocity[0].x,
         }
     };
-    let mut prev = overlap_of(&world);
-    let mut start = None;
-    let mut max_overlap: f64 = 0.0;
-    let mut max_attraction = f64::NEG_INFINITY;
-    for _ in 0..max_steps {
-        let t0 = world.time;
-        world.step()?;
-        let now = overlap_of(&world);
-        max_overlap = max_overlap.max(now);
-        // Force on grain 0 along +x (towards the other body) is attraction.
-        max_attraction = max_attraction.max(world.particles.force[0].x);
-        if start.is_none() && prev <= 0.0 && now > 0.0 {
-            start = Some(t0 + dt * (-prev) / (now - prev));
+    // The loop runs inside the thread pool: a two-grain step then executes its parallel loops
+    // inline instead of waking a worker for each (about 50 µs a step otherwise).
+    rayon::scope(|_| {
+        let mut prev = overlap_of(&world);
+        let mut start = None;
+        let mut max_overlap: f64 = 0.0;
+        let mut max_attraction = f64::NEG_INFINITY;
+        for _ in 0..max_steps {
+            let t0 = world.time;
+            world.step()?;
+            let now = overlap_of(&world);
+            max_overlap = max_overlap.max(now);
+            // Force on grain 0 along +x (towards the other body) is attraction.
+            max_attraction = max_attraction.max(world.particles.force[0].x);
+            if start.is_none() && prev <= 0.0 && now > 0.0 {
+                start = Some(t0 + dt * (-prev) / (now - prev));
+            }
+            if let Some(s) = start
+                && prev > 0.0
+                && now <= 0.0
+            {
+                let end = t0 + dt * prev / (prev - now);
+                return Ok(Collision {
+                    duration: end - s,
+                    max_overlap,
+                    restitution: -relative_speed(&world) / v0,
+                    max_attraction,
+                    steps: world.step_count,
+                });
+            }
+            prev = now;
         }
-        if let Some(s) = start
-            && prev > 0.0
-            && now <= 0.0
-        {
-            let end = t0 + dt * prev / (prev - now);
-            return Ok(Collision {
-                duration: end - s,
-                max_overlap,
-                restitution: -relative_speed(&world) / v0,
-                max_attraction,
-                steps: world.step_count,
-            });
-        }
-        prev = now;
-    }
-    Err(Error::invalid("max_steps", max_steps, "enough steps for the collision to end"))
+        Err(Error::invalid("max_steps", max_steps, "enough steps for the collision to end"))
+    })
 }
 
 /// A small random packing for property tests: `n` grains of radius `R (1 ± 5 %)` (R = 5 mm,

@@ -135,12 +135,16 @@ impl<L: ContactLaw> World<L> {
         Ok(())
     }
 
-    /// Advance by `steps` steps.
+    /// Advance by `steps` steps. The loop runs inside the thread pool: the parallel loops of a step
+    /// too small to split then run inline on that worker instead of waking one for each (for a few
+    /// grains, 0.5 µs a step instead of 50 µs); the results are the same bits either way.
     pub fn run_steps(&mut self, steps: u64) -> Result<(), Error> {
-        for _ in 0..steps {
-            self.step()?;
-        }
-        Ok(())
+        rayon::scope(|_| {
+            for _ in 0..steps {
+                self.step()?;
+            }
+            Ok(())
+        })
     }
 
     /// One time step.
@@ -290,6 +294,39 @@ impl<L: ContactLaw> World<L> {
             .sum()
     }
 
+    /// Heap memory held by the state and its scratch arrays (bytes): the per-grain arrays, the
+    /// neighbour and wall lists with their history, and the per-slot force buffers (capacities).
+    pub fn heap_bytes(&self) -> usize {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let p = &self.particles;
+        let n = &self.neighbours;
+        let orientation = p.orientation.as_ref().map_or(0, |o| b(&o.q) + b(&o.q1) + b(&o.q2) + b(&o.q3) + b(&o.q4));
+        b(&p.id)
+            + [&p.position, &p.velocity, &p.acceleration, &p.jerk, &p.snap, &p.omega, &p.omega_d1, &p.omega_d2]
+                .iter()
+                .map(|v| b(v))
+                .sum::<usize>()
+            + b(&p.omega_d3)
+            + b(&p.inertia)
+            + b(&p.force)
+            + b(&p.torque)
+            + b(&p.radius)
+            + b(&p.mass)
+            + orientation
+            + b(&n.pairs)
+            + b(&n.pair_history)
+            + b(&n.wall_pairs)
+            + b(&n.wall_history)
+            + b(&n.incidence_start)
+            + b(&n.incidence)
+            + b(&n.wall_start)
+            + n.reference_len() * std::mem::size_of::<Vec3>()
+            + b(&self.pair_out)
+            + b(&self.wall_out)
+    }
+
     /// Re-create the scratch arrays after deserialisation; the next step refills them.
     pub fn restore_scratch(&mut self) {
         self.particles.restore_scratch();
@@ -357,7 +394,7 @@ impl<L: ContactLaw> World<L> {
 }
 
 /// The contact between grains `i` and `j`, if any; resets the history when they are apart.
-#[inline]
+#[inline(always)]
 fn pair_contact<L: ContactLaw>(
     law: &L,
     p: &Particles,

@@ -54,6 +54,47 @@ fn check_pair<L: ContactLaw>(
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    /// The LIGGGHTS law's kernel (square roots shared) equals the plain composition of its normal
+    /// and tangential functions, force and updated history, to 1e-13 relative (a few roundings of
+    /// √(ab) against √a √b), for random overlaps, rates, tangential velocities and springs, sticking
+    /// and sliding.
+    #[test]
+    fn liggghts_kernel_equals_its_reference(
+        overlap in 1e-9f64..1e-3,
+        rate in -5.0f64..5.0,
+        vt in vec3(1.0),
+        spring in vec3(1e-4),
+        r_eff in 1e-3f64..1e-2,
+        m_eff in 1e-4f64..1e-1,
+        e in 0.05f64..1.0,
+        mu in 0.0f64..1.0,
+        limit in any::<bool>(),
+    ) {
+        use sablier::contact::{ContactGeometry, TangentialHistory};
+        let n = Vec3::new(0.3, -0.4, 0.866).normalize();
+        let law = LiggghtsHertzHistory { limit_force: limit, ..LiggghtsHertzHistory::from_material(1.485e8, 0.1, e, mu) };
+        let g = ContactGeometry {
+            normal: n,
+            overlap,
+            overlap_rate: rate,
+            tangential_velocity: vt - n * n.dot(&vt),
+            r_eff,
+            m_eff,
+        };
+        let h0 = TangentialHistory { spring: spring - n * n.dot(&spring), sliding: false };
+        let (mut h1, mut h2) = (h0, h0);
+        let a = law.force(&g, &mut h1, 1e-6);
+        let b = law.force_reference(&g, &mut h2, 1e-6);
+        let scale = a.normal.abs().max(a.tangential.norm()).max(1e-30);
+        prop_assert!((a.normal - b.normal).abs() <= 1e-13 * scale, "{} {}", a.normal, b.normal);
+        prop_assert!((a.tangential - b.tangential).norm() <= 1e-13 * scale);
+        prop_assert!((h1.spring - h2.spring).norm() <= 1e-13 * h2.spring.norm().max(1e-30));
+    }
+}
+
+proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
     /// Newton's third law, order independence and zero net torque of every pair force, for random

@@ -102,7 +102,7 @@ impl ThesisContact {
 
 impl ContactLaw for ThesisContact {
     const HAS_HISTORY: bool = true;
-    #[inline]
+    #[inline(always)]
     fn force(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
         let fn_ = normal::kuwabara_kono(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
         let ft = tangential::cundall_strack_luding(&self.tangential, &g.normal, &g.tangential_velocity, fn_, dt, h);
@@ -138,8 +138,33 @@ impl LiggghtsHertzHistory {
 
 impl ContactLaw for LiggghtsHertzHistory {
     const HAS_HISTORY: bool = true;
-    #[inline]
+    /// [`normal::liggghts_hertz`] and [`tangential::liggghts_history`] with their square roots
+    /// shared: `√(R*δ)` once for `k_n`, `s_n` and `k_t`, and `√(√(R*δ) m*)` once for both dampings
+    /// (`γ = −2√(5/6) β √(s m*)` with `s_n = 2Y*√(R*δ)`, `k_t = 8G*√(R*δ)`). Equal to the plain
+    /// composition to rounding (tested).
+    #[inline(always)]
     fn force(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
+        if g.overlap <= 0.0 {
+            return self.force_reference(g, h, dt);
+        }
+        let root = (g.r_eff * g.overlap).sqrt();
+        let q = (root * g.m_eff).sqrt();
+        let damping = -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * q;
+        let k_n = 4.0 / 3.0 * self.y_star.0 * root;
+        let gamma_n = damping * (2.0 * self.y_star.0).sqrt();
+        let f = k_n * g.overlap + gamma_n * g.overlap_rate;
+        let fn_ = if self.limit_force { f.max(0.0) } else { f };
+        let s_t = 8.0 * self.g_star * root;
+        let gamma_t = damping * (8.0 * self.g_star).sqrt();
+        let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
+        ContactForce { normal: fn_, tangential: ft }
+    }
+}
+
+impl LiggghtsHertzHistory {
+    /// The law as the plain composition of [`normal::liggghts_hertz`] and
+    /// [`tangential::liggghts_history`]: the reference for [`ContactLaw::force`].
+    pub fn force_reference(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
         let fn_ = normal::liggghts_hertz(
             self.y_star,
             self.beta,

@@ -234,7 +234,7 @@ pub fn duration_from_gaps(gaps: &[f64], dt: f64) -> f64 {
 
 /// Run `liggghts -in in.case` in `workdir` (the inputs already written); its standard output and
 /// the version line it printed.
-fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error> {
+pub(crate) fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error> {
     let out = std::process::Command::new("liggghts")
         .args(["-in", "in.case", "-echo", "none", "-log", "log.liggghts"])
         .current_dir(workdir)
@@ -298,10 +298,14 @@ pub fn run_sablier(c: &CollisionCase) -> Result<CollisionResult, Error> {
         None => w.particles.position[0].z - c.r1,
     };
     let mut gaps = Vec::with_capacity(c.steps as usize);
-    for _ in 0..c.steps {
-        w.step()?;
-        gaps.push(gap(&w));
-    }
+    // Inside the pool, the two-grain steps run inline (see `World::run_steps`).
+    rayon::scope(|_| -> Result<(), Error> {
+        for _ in 0..c.steps {
+            w.step()?;
+            gaps.push(gap(&w));
+        }
+        Ok(())
+    })?;
     let p = &w.particles;
     let (v2, w2) = if c.r2.is_some() { (p.velocity[1], p.omega[1]) } else { (Vec3::zeros(), Vec3::zeros()) };
     Ok(CollisionResult { v1: p.velocity[0], w1: p.omega[0], v2, w2, duration: duration_from_gaps(&gaps, c.dt) })
@@ -333,12 +337,27 @@ pub struct Row {
     pub difference: f64,
     /// Tolerance on `difference`.
     pub tolerance: f64,
+    /// What `difference` and `tolerance` measure.
+    pub basis: Basis,
+}
+
+/// The measure of a row's difference.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Basis {
+    /// Relative to the scale of the quantity (deterministic cases).
+    Relative,
+    /// In units of the combined standard error of the two values, `|a − b| / sqrt(σa² + σb²)`.
+    Sigma,
+    /// χ² per degree of freedom of a profile against the other code's, with the combined errors.
+    ChiSquare,
+    /// Information, no verdict (run times): `difference` is the ratio sablier / LIGGGHTS.
+    Info,
 }
 
 impl Row {
     /// Whether the row agrees within its tolerance.
     pub fn agrees(&self) -> bool {
-        self.difference <= self.tolerance
+        self.basis == Basis::Info || self.difference <= self.tolerance
     }
 }
 
@@ -371,6 +390,7 @@ pub fn compare(
                 sablier: value,
                 difference: (value - lig).abs() / scale,
                 tolerance,
+                basis: Basis::Relative,
             })
         })
         .collect()
@@ -379,19 +399,27 @@ pub fn compare(
 /// The table as Markdown.
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| case | quantity | LIGGGHTS | sablier | difference (relative) | tolerance | verdict |\n|---|---|---|---|---|---|---|\n",
+        "| case | quantity | LIGGGHTS | sablier | difference | tolerance | verdict |\n|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let (d, t) = match r.basis {
+            Basis::Relative => (format!("{:.2e} (relative)", r.difference), format!("{:.0e}", r.tolerance)),
+            Basis::Sigma => (format!("{:.2} σ", r.difference), format!("{:.1} σ", r.tolerance)),
+            Basis::ChiSquare => (format!("χ²/dof {:.2}", r.difference), format!("{:.2}", r.tolerance)),
+            Basis::Info => (format!("ratio {:.2}", r.difference), "—".to_string()),
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.9e} | {:.9e} | {:.2e} | {:.0e} | {} |",
+            "| {} | {} | {:.9e} | {:.9e} | {d} | {t} | {} |",
             r.case,
             r.quantity,
             r.liggghts,
             r.sablier,
-            r.difference,
-            r.tolerance,
-            if r.agrees() { "agrees" } else { "DIFFERS" }
+            match (r.basis, r.agrees()) {
+                (Basis::Info, _) => "(information)",
+                (_, true) => "agrees",
+                (_, false) => "DIFFERS",
+            }
         );
     }
     s
@@ -554,14 +582,17 @@ pub fn run_sablier_incline(c: &InclineCase) -> Result<Vec<(String, f64)>, Error>
     let g = Vec3::new(s, 0.0, -co) * INCLINE_G;
     let mut w = World::new(p, walls, law, g, c.dt, Integrator::VelocityVerlet, 2e-3)?;
     let mut states = Vec::new();
-    for k in 1..=c.steps {
-        w.step()?;
-        if k % (c.steps / 10) == 0 {
-            let p = &w.particles;
-            let (x, v, o) = (p.position[0], p.velocity[0], p.omega[0]);
-            states.push([x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z]);
+    rayon::scope(|_| -> Result<(), Error> {
+        for k in 1..=c.steps {
+            w.step()?;
+            if k % (c.steps / 10) == 0 {
+                let p = &w.particles;
+                let (x, v, o) = (p.position[0], p.velocity[0], p.omega[0]);
+                states.push([x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z]);
+            }
         }
-    }
+        Ok(())
+    })?;
     Ok(incline_quantities(&states))
 }
 
@@ -597,6 +628,7 @@ pub fn compare_incline(
                 sablier: *value,
                 difference: ((value - offset) - (lig - offset)).abs() / scale,
                 tolerance,
+                basis: Basis::Relative,
             })
         })
         .collect()

@@ -1,0 +1,388 @@
+//! The measurements behind `sablier bench`: threads, sizes, numerical stability and run time
+//! against error. Each returns its table; the command prints it. Timings are ratios measured in
+//! one process (variants alternated on the same state), never asserted in tests.
+
+use crate::contact::{LiggghtsHertzHistory, ThesisContact};
+use crate::integrate::Integrator;
+use crate::scene::{Law, Scene};
+use crate::testing::{head_on, packed_box};
+use crate::{Error, Vec3, World};
+use std::time::Instant;
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::invalid("threads", threads, &format!("a thread pool ({e})")))
+}
+
+/// A packed box of `n` grains with the thesis law at dt = 1e-6 s, Gear-5, sorted by cell.
+pub fn packed_world(n: usize) -> Result<World<ThesisContact>, Error> {
+    let (p, walls) = packed_box(n, 1);
+    let mut w =
+        World::new(p, walls, ThesisContact::THESIS, Vec3::new(0.0, 0.0, -10.0), 1e-6, Integrator::default(), 1e-3)?;
+    w.sort_grains = true;
+    w.step()?;
+    Ok(w)
+}
+
+/// One row of the threads table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThreadsRow {
+    /// Threads.
+    pub threads: usize,
+    /// Grain-steps per second.
+    pub grain_steps_per_s: f64,
+    /// Speed-up over one thread.
+    pub speedup: f64,
+    /// Parallel efficiency, speed-up over threads.
+    pub efficiency: f64,
+    /// Final positions bitwise equal to the one-thread run's.
+    pub identical: bool,
+}
+
+/// Throughput with 1, 2, ... `max_threads` threads on a packed box of `grains`, `steps` steps per
+/// round, 3 alternating rounds from the same state; and whether every count gives the same bits.
+pub fn threads(grains: usize, steps: u64, max_threads: usize) -> Result<Vec<ThreadsRow>, Error> {
+    let base = packed_world(grains)?;
+    let counts: Vec<usize> = (1..=max_threads.max(1)).collect();
+    let pools: Vec<rayon::ThreadPool> = counts.iter().map(|&t| pool(t)).collect::<Result<_, _>>()?;
+    let mut worlds: Vec<World<ThesisContact>> = counts.iter().map(|_| base.clone()).collect();
+    let mut time = vec![0.0; counts.len()];
+    for _ in 0..3 {
+        for (k, pool) in pools.iter().enumerate() {
+            let w = &mut worlds[k];
+            let start = Instant::now();
+            pool.install(|| w.run_steps(steps))?;
+            time[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    let work = 3.0 * steps as f64 * grains as f64;
+    let reference = worlds[0].particles.clone();
+    let same = |w: &World<ThesisContact>| {
+        w.particles.id == reference.id
+            && w.particles
+                .position
+                .iter()
+                .zip(&reference.position)
+                .all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()))
+    };
+    Ok(counts
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| ThreadsRow {
+            threads: t,
+            grain_steps_per_s: work / time[k],
+            speedup: time[0] / time[k],
+            efficiency: time[0] / time[k] / t as f64,
+            identical: same(&worlds[k]),
+        })
+        .collect())
+}
+
+/// One row of the sizes table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SizeRow {
+    /// Grains.
+    pub grains: usize,
+    /// Grain-steps per second.
+    pub grain_steps_per_s: f64,
+    /// Heap bytes per grain.
+    pub bytes_per_grain: f64,
+    /// Contacts per grain.
+    pub contacts_per_grain: f64,
+}
+
+/// Throughput and memory per grain on packed boxes of each size in `sizes`, about `grain_steps`
+/// grain-steps each, on the current thread pool.
+pub fn sizes(sizes: &[usize], grain_steps: f64) -> Result<Vec<SizeRow>, Error> {
+    sizes
+        .iter()
+        .map(|&n| {
+            let mut w = packed_world(n)?;
+            let steps = ((grain_steps / n as f64).ceil() as u64).max(5);
+            let start = Instant::now();
+            w.run_steps(steps)?;
+            let t = start.elapsed().as_secs_f64();
+            Ok(SizeRow {
+                grains: n,
+                grain_steps_per_s: steps as f64 * n as f64 / t,
+                bytes_per_grain: w.heap_bytes() as f64 / n as f64,
+                contacts_per_grain: w.contact_count() as f64 / n as f64,
+            })
+        })
+        .collect()
+}
+
+/// A contact model of the stability and accuracy sweeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Model {
+    /// The thesis law (E = 1e8 Pa, A = 0.01 s: over-damped).
+    Thesis,
+    /// LIGGGHTS `hertz tangential history`, Y = 1.485e8 Pa, ν = 0.1, e = 0.5.
+    Liggghts,
+    /// The thesis law made stiff: E = 1e9 Pa.
+    StiffThesis,
+}
+
+impl Model {
+    /// All three.
+    pub const ALL: [Model; 3] = [Model::Thesis, Model::Liggghts, Model::StiffThesis];
+
+    /// Name for the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Thesis => "thesis (E 1e8 Pa, A 0.01 s)",
+            Model::Liggghts => "LIGGGHTS hertz (Y 1.485e8 Pa, e 0.5)",
+            Model::StiffThesis => "thesis stiff (E 1e9 Pa)",
+        }
+    }
+
+    fn scene(self, integrator: &str) -> Result<Scene, Error> {
+        let mut sets = vec![format!("integration.integrator=\"{integrator}\"")];
+        match self {
+            Model::Thesis => {}
+            Model::Liggghts => sets.extend([
+                "model.kind=\"liggghts\"".to_string(),
+                "model.young=1.485e8".into(),
+                "model.poisson=0.1".into(),
+                "model.restitution=0.5".into(),
+                "model.friction=0.6".into(),
+            ]),
+            Model::StiffThesis => sets.push("model.e=1e9".into()),
+        }
+        Scene::default_small().with_overrides(&sets)
+    }
+}
+
+/// A head-on grain-grain collision of two grains of the scene's mean radius at `speed` (m/s).
+fn collide(scene: &Scene, dt: f64, speed: f64) -> Result<crate::testing::Collision, Error> {
+    let r = scene.grains.radius;
+    let rho = scene.grains.density;
+    let integrator = scene.integrator();
+    let max = (20.0 * 1e-3 / dt) as u64 + 1000;
+    match scene.law() {
+        Law::Thesis(l) => head_on(l, r, Some(r), rho, speed, dt, integrator, max),
+        Law::Liggghts(l) => head_on::<LiggghtsHertzHistory>(l, r, Some(r), rho, speed, dt, integrator, max),
+    }
+}
+
+/// One row of the stability table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StabilityRow {
+    /// Model.
+    pub model: Model,
+    /// Integrator name.
+    pub integrator: &'static str,
+    /// Impact speed (m/s).
+    pub speed: f64,
+    /// The advice's stability limit for this integrator (s).
+    pub predicted: f64,
+    /// Largest swept dt (s) whose restitution is within 1 % of the converged one.
+    pub accurate_to: Option<f64>,
+    /// Smallest swept dt (s) at which the collision fails (restitution > 1, NaN, no end).
+    pub fails_at: Option<f64>,
+}
+
+/// Factors of the predicted limit swept by [`stability`].
+pub const STABILITY_FACTORS: [f64; 12] = [0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0];
+
+/// For each model and integrator, head-on collisions at the scene's impact speed and at 10 times
+/// it, with dt swept over [`STABILITY_FACTORS`] times the advice's limit: where the restitution
+/// leaves 1 % of its converged value (dt = limit/200) and where the collision fails.
+pub fn stability() -> Result<Vec<StabilityRow>, Error> {
+    let mut rows = Vec::new();
+    for model in Model::ALL {
+        for integrator in ["gear5", "verlet"] {
+            let scene = model.scene(integrator)?;
+            let advice = scene.advice()?;
+            let limit = advice.limit;
+            for speed in [scene.integration.impact_speed, 10.0 * scene.integration.impact_speed] {
+                let converged = collide(&scene, limit / 200.0, speed)?.restitution;
+                let mut accurate_to = None;
+                let mut fails_at = None;
+                for f in STABILITY_FACTORS {
+                    let dt = f * limit;
+                    match collide(&scene, dt, speed) {
+                        Ok(c) if c.restitution.is_finite() && c.restitution <= 1.0 => {
+                            if (c.restitution - converged).abs() <= 0.01 * converged.max(1e-3) && fails_at.is_none() {
+                                accurate_to = Some(dt);
+                            }
+                        }
+                        _ => {
+                            fails_at.get_or_insert(dt);
+                        }
+                    }
+                }
+                rows.push(StabilityRow { model, integrator, speed, predicted: limit, accurate_to, fails_at });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// One point of the work-precision diagram.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AccuracyPoint {
+    /// Model.
+    pub model: Model,
+    /// Integrator name.
+    pub integrator: &'static str,
+    /// Time step (s).
+    pub dt: f64,
+    /// Relative error of the restitution against the converged value.
+    pub restitution_error: f64,
+    /// Relative error of the contact duration against the converged value.
+    pub duration_error: f64,
+    /// Wall time to simulate 1 s of the 2,000-grain packed box with this integrator and dt (s):
+    /// the measured cost of one step times 1/dt.
+    pub cost_per_simulated_second: f64,
+}
+
+/// Time per step (s) of each integrator on the 2,000-grain packed box (thesis law), alternating.
+pub fn step_costs() -> Result<[f64; 2], Error> {
+    let g = packed_world(2000)?;
+    let mut v = g.clone();
+    v.integrator = Integrator::VelocityVerlet;
+    let mut worlds = [g, v];
+    let mut t = [0.0; 2];
+    for _ in 0..3 {
+        for (k, w) in worlds.iter_mut().enumerate() {
+            let start = Instant::now();
+            w.run_steps(300)?;
+            t[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    Ok([t[0] / 900.0, t[1] / 900.0])
+}
+
+/// The work-precision sweep: for each model and integrator, dt = limit × 2^-k (k = 0..8), the
+/// restitution and duration errors of a head-on collision at the impact speed against dt = limit/1024
+/// (Gear-5), and the cost per simulated second from [`step_costs`].
+pub fn accuracy() -> Result<Vec<AccuracyPoint>, Error> {
+    let costs = step_costs()?;
+    let mut points = Vec::new();
+    for model in Model::ALL {
+        let reference_scene = model.scene("gear5")?;
+        let limit = reference_scene.advice()?.limit;
+        let speed = reference_scene.integration.impact_speed;
+        let exact = collide(&reference_scene, limit / 1024.0, speed)?;
+        for (k, integrator) in ["gear5", "verlet"].into_iter().enumerate() {
+            let scene = model.scene(integrator)?;
+            for e in 0..9 {
+                let dt = limit / f64::from(1u32 << e);
+                let Ok(c) = collide(&scene, dt, speed) else { continue };
+                points.push(AccuracyPoint {
+                    model,
+                    integrator,
+                    dt,
+                    restitution_error: ((c.restitution - exact.restitution) / exact.restitution).abs(),
+                    duration_error: ((c.duration - exact.duration) / exact.duration).abs(),
+                    cost_per_simulated_second: costs[k] / dt,
+                });
+            }
+        }
+    }
+    Ok(points)
+}
+
+/// For each model, the cheapest (integrator, dt) of `points` whose restitution and duration errors
+/// are both within `target`.
+pub fn cheapest(points: &[AccuracyPoint], model: Model, target: f64) -> Option<&AccuracyPoint> {
+    points
+        .iter()
+        .filter(|p| p.model == model && p.restitution_error <= target && p.duration_error <= target)
+        .min_by(|a, b| a.cost_per_simulated_second.total_cmp(&b.cost_per_simulated_second))
+}
+
+/// The LIGGGHTS deck of the throughput case: the packed box of [`packed_box`] with its six walls
+/// as `primitive` planes, the `hertz tangential history` law of [`Model::Liggghts`], `fix
+/// nve/sphere`, `steps` steps of `dt` (s), no gravity (the state stays packed), no output but the
+/// loop time.
+pub fn liggghts_box_input(top: f64, dt: f64, steps: u64, skin: f64) -> String {
+    let mut x = String::from("# sablier bench liggghts: the packed box (written by sablier::bench)\n");
+    x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
+    x += "read_data data.case\n";
+    x += &format!("neighbor {skin:e} bin\nneigh_modify delay 0\n");
+    x += "fix m1 all property/global youngsModulus peratomtype 1.485e8\n";
+    x += "fix m2 all property/global poissonsRatio peratomtype 0.1\n";
+    x += "fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5\n";
+    x += "fix m4 all property/global coefficientFriction peratomtypepair 1 0.6\n";
+    x += "pair_style gran model hertz tangential history\npair_coeff * *\n";
+    x += &format!("timestep {dt:e}\n");
+    for (k, (axis, pos)) in [("x", 0.0), ("y", 0.0), ("z", 0.0), ("x", top), ("y", top), ("z", top)].iter().enumerate()
+    {
+        x += &format!("fix w{k} all wall/gran model hertz tangential history primitive type 1 {axis}plane {pos:e}\n");
+    }
+    x += "fix integr all nve/sphere\nthermo 100000\n";
+    x += &format!("run {steps}\n");
+    x
+}
+
+/// What the LIGGGHTS throughput comparison measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeerThroughput {
+    /// Grains.
+    pub grains: usize,
+    /// Steps.
+    pub steps: u64,
+    /// LIGGGHTS grain-steps per second (its loop time, one process).
+    pub liggghts: f64,
+    /// Fraction of the LIGGGHTS loop time spent in its pair computation.
+    pub liggghts_pair_fraction: f64,
+    /// sablier grain-steps per second (one thread).
+    pub sablier: f64,
+    /// LIGGGHTS version line.
+    pub version: String,
+}
+
+/// Throughput of LIGGGHTS and of sablier on the same packed box of `grains` (same law, grains,
+/// walls, time step 1e-5 s, velocity Verlet), one thread each, `steps` steps. Needs `liggghts`.
+pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -> Result<PeerThroughput, Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    std::fs::create_dir_all(workdir).map_err(io)?;
+    let (p, walls) = packed_box(grains, 1);
+    let top = match walls[3].shape {
+        crate::walls::WallShape::Plane { point, .. } => point.x,
+        _ => unreachable!("packed_box's fourth wall is the plane x = top"),
+    };
+    let dt = 1e-5;
+    let skin = 1e-3;
+    let lo = Vec3::repeat(-0.01);
+    let hi = Vec3::repeat(top + 0.01);
+    std::fs::write(workdir.join("data.case"), crate::validate::hopper::hopper_data("bench", &p, 8000.0, lo, hi))
+        .map_err(io)?;
+    std::fs::write(workdir.join("in.case"), liggghts_box_input(top, dt, steps, skin)).map_err(io)?;
+    let (text, version) = crate::validate::liggghts::invoke_liggghts(workdir)?;
+    let loop_line = text.lines().find(|l| l.starts_with("Loop time of")).ok_or_else(|| Error::Io {
+        path: workdir.join("log.liggghts").display().to_string(),
+        source: std::io::Error::other(format!(
+            "no loop time; LIGGGHTS said: {}",
+            text.lines().rev().take(5).collect::<Vec<_>>().join(" | ")
+        )),
+    })?;
+    let loop_time: f64 = loop_line.split_whitespace().nth(3).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN);
+    let pair: f64 = text
+        .lines()
+        .find(|l| l.starts_with("Pair  time"))
+        .and_then(|l| l.split('=').nth(1)?.split_whitespace().next()?.parse().ok())
+        .unwrap_or(f64::NAN);
+    let law = LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6);
+    let mut w = World::new(p, walls, law, Vec3::zeros(), dt, Integrator::VelocityVerlet, skin)?;
+    w.sort_grains = true;
+    let ours = pool(1)?.install(|| -> Result<f64, Error> {
+        w.step()?;
+        let start = Instant::now();
+        w.run_steps(steps)?;
+        Ok(start.elapsed().as_secs_f64())
+    })?;
+    let work = grains as f64 * steps as f64;
+    Ok(PeerThroughput {
+        grains,
+        steps,
+        liggghts: work / loop_time,
+        liggghts_pair_fraction: pair / loop_time,
+        sablier: work / ours,
+        version,
+    })
+}
