@@ -176,9 +176,12 @@ pub struct StabilityRow {
     pub integrator: &'static str,
     /// Impact speed (m/s).
     pub speed: f64,
-    /// The advice's stability limit for this integrator (s).
+    /// The advice's stability limit for this integrator at the nominal impact speed (s).
     pub predicted: f64,
-    /// Largest swept dt (s) whose restitution is within 1 % of the converged one.
+    /// The advice's limit when told this impact speed (`integration.impact_speed`) (s).
+    pub predicted_at_speed: f64,
+    /// Largest swept dt (s) whose restitution is within 0.01 of the converged one (the rebound
+    /// speed within 1 % of the impact speed).
     pub accurate_to: Option<f64>,
     /// Smallest swept dt (s) at which the collision fails (restitution > 1, NaN, no end).
     pub fails_at: Option<f64>,
@@ -189,7 +192,7 @@ pub const STABILITY_FACTORS: [f64; 12] = [0.1, 0.25, 0.5, 0.75, 0.9, 1.0, 1.1, 1
 
 /// For each model and integrator, head-on collisions at the scene's impact speed and at 10 times
 /// it, with dt swept over [`STABILITY_FACTORS`] times the advice's limit: where the restitution
-/// leaves 1 % of its converged value (dt = limit/200) and where the collision fails.
+/// leaves 0.01 of its converged value (dt = limit/200) and where the collision fails.
 pub fn stability() -> Result<Vec<StabilityRow>, Error> {
     let mut rows = Vec::new();
     for model in Model::ALL {
@@ -198,6 +201,9 @@ pub fn stability() -> Result<Vec<StabilityRow>, Error> {
             let advice = scene.advice()?;
             let limit = advice.limit;
             for speed in [scene.integration.impact_speed, 10.0 * scene.integration.impact_speed] {
+                let mut told = scene.clone();
+                told.integration.impact_speed = speed;
+                let predicted_at_speed = told.advice()?.limit;
                 let converged = collide(&scene, limit / 200.0, speed)?.restitution;
                 let mut accurate_to = None;
                 let mut fails_at = None;
@@ -205,7 +211,7 @@ pub fn stability() -> Result<Vec<StabilityRow>, Error> {
                     let dt = f * limit;
                     match collide(&scene, dt, speed) {
                         Ok(c) if c.restitution.is_finite() && c.restitution <= 1.0 => {
-                            if (c.restitution - converged).abs() <= 0.01 * converged.max(1e-3) && fails_at.is_none() {
+                            if (c.restitution - converged).abs() <= 0.01 && fails_at.is_none() {
                                 accurate_to = Some(dt);
                             }
                         }
@@ -214,7 +220,15 @@ pub fn stability() -> Result<Vec<StabilityRow>, Error> {
                         }
                     }
                 }
-                rows.push(StabilityRow { model, integrator, speed, predicted: limit, accurate_to, fails_at });
+                rows.push(StabilityRow {
+                    model,
+                    integrator,
+                    speed,
+                    predicted: limit,
+                    predicted_at_speed,
+                    accurate_to,
+                    fails_at,
+                });
             }
         }
     }
@@ -230,7 +244,8 @@ pub struct AccuracyPoint {
     pub integrator: &'static str,
     /// Time step (s).
     pub dt: f64,
-    /// Relative error of the restitution against the converged value.
+    /// Error of the restitution against the converged value, absolute: the error of the rebound
+    /// speed over the impact speed (relative errors mean little for the thesis law's e ≈ 0.001).
     pub restitution_error: f64,
     /// Relative error of the contact duration against the converged value.
     pub duration_error: f64,
@@ -256,9 +271,9 @@ pub fn step_costs() -> Result<[f64; 2], Error> {
     Ok([t[0] / 900.0, t[1] / 900.0])
 }
 
-/// The work-precision sweep: for each model and integrator, dt = limit × 2^-k (k = 0..8), the
-/// restitution and duration errors of a head-on collision at the impact speed against dt = limit/1024
-/// (Gear-5), and the cost per simulated second from [`step_costs`].
+/// The work-precision sweep: for each model and integrator, dt = its own advised limit × 2^-k
+/// (k = 0..10), the restitution and duration errors of a head-on collision at the impact speed
+/// against Gear-5 at 1/1024 of its limit, and the cost per simulated second from [`step_costs`].
 pub fn accuracy() -> Result<Vec<AccuracyPoint>, Error> {
     let costs = step_costs()?;
     let mut points = Vec::new();
@@ -269,14 +284,15 @@ pub fn accuracy() -> Result<Vec<AccuracyPoint>, Error> {
         let exact = collide(&reference_scene, limit / 1024.0, speed)?;
         for (k, integrator) in ["gear5", "verlet"].into_iter().enumerate() {
             let scene = model.scene(integrator)?;
-            for e in 0..9 {
-                let dt = limit / f64::from(1u32 << e);
+            let own_limit = scene.advice()?.limit;
+            for e in 0..11 {
+                let dt = own_limit / f64::from(1u32 << e);
                 let Ok(c) = collide(&scene, dt, speed) else { continue };
                 points.push(AccuracyPoint {
                     model,
                     integrator,
                     dt,
-                    restitution_error: ((c.restitution - exact.restitution) / exact.restitution).abs(),
+                    restitution_error: (c.restitution - exact.restitution).abs(),
                     duration_error: ((c.duration - exact.duration) / exact.duration).abs(),
                     cost_per_simulated_second: costs[k] / dt,
                 });
@@ -384,5 +400,69 @@ pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path)
         liggghts_pair_fraction: pair / loop_time,
         sablier: work / ours,
         version,
+    })
+}
+
+/// What skipping the orientation of spheres saves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkipOrientation {
+    /// Grain-steps per second without orientation (spheres, the default).
+    pub without: f64,
+    /// Grain-steps per second with quaternions integrated (as clumps or orientation output need).
+    pub with: f64,
+    /// Largest position difference between the two runs over the largest distance travelled.
+    pub position_difference: f64,
+    /// Largest angular-velocity difference over the largest angular velocity.
+    pub spin_difference: f64,
+}
+
+/// The packed box of `grains` with and without orientation tracking, `steps` steps per round, 3
+/// alternating rounds, on the current thread pool. With orientation, Gear-5 takes the predicted
+/// angular velocity from the predicted quaternion (eq. 4.9) instead of its own Taylor series, so
+/// the two agree to the integration error, not to the bit.
+pub fn skip_orientation(grains: usize, steps: u64) -> Result<SkipOrientation, Error> {
+    let plain = packed_world(grains)?;
+    // The tracked world starts from the same grains with identity quaternions, initialised by its
+    // own first step (a clone of the stepped world would carry uninitialised quaternion derivatives).
+    let (mut p, walls) = packed_box(grains, 1);
+    let n = p.len();
+    let zero = crate::Quat::new(0.0, 0.0, 0.0, 0.0);
+    p.orientation = Some(crate::particles::Orientation {
+        q: vec![crate::Quat::identity(); n],
+        q1: vec![zero; n],
+        q2: vec![zero; n],
+        q3: vec![zero; n],
+        q4: vec![zero; n],
+    });
+    let mut tracked =
+        World::new(p, walls, ThesisContact::THESIS, Vec3::new(0.0, 0.0, -10.0), 1e-6, Integrator::default(), 1e-3)?;
+    tracked.sort_grains = true;
+    tracked.step()?;
+    let mut worlds = [plain, tracked];
+    let mut t = [0.0; 2];
+    for _ in 0..3 {
+        for (k, w) in worlds.iter_mut().enumerate() {
+            let start = Instant::now();
+            w.run_steps(steps)?;
+            t[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    let [a, b] = &worlds;
+    let index: std::collections::HashMap<u32, usize> =
+        b.particles.id.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+    let (mut dx, mut dw, mut wmax) = (0.0f64, 0.0f64, 0.0f64);
+    for (k, id) in a.particles.id.iter().enumerate() {
+        let j = index[id];
+        dx = dx.max((a.particles.position[k] - b.particles.position[j]).norm());
+        dw = dw.max((a.particles.omega[k] - b.particles.omega[j]).norm());
+        wmax = wmax.max(a.particles.omega[k].norm());
+    }
+    let travel = a.particles.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max) * a.time;
+    let work = 3.0 * steps as f64 * grains as f64;
+    Ok(SkipOrientation {
+        without: work / t[0],
+        with: work / t[1],
+        position_difference: dx / travel.max(1e-300),
+        spin_difference: dw / wmax.max(1e-300),
     })
 }

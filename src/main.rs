@@ -68,7 +68,8 @@ enum Command {
     Validate {
         /// The peer code: `liggghts`.
         code: String,
-        /// The case family: `collisions`, `incline`, or `all`.
+        /// The case family: `collisions`, `incline`, `hopper` (settling, discharge and run time of
+        /// 3,000 grains, about 30 min), or `all`.
         case: String,
         /// Re-run LIGGGHTS (it must be installed) and compare with its fresh results, and check
         /// that they equal the stored ones.
@@ -77,6 +78,10 @@ enum Command {
         /// With --live: store the fresh LIGGGHTS results in reference-data/liggghts/.
         #[arg(long, requires = "live")]
         store: bool,
+        /// With --live, hopper cases: read a finished LIGGGHTS run of the same inputs from
+        /// validation/scratch/ instead of re-running it (after a change of the analysis).
+        #[arg(long, requires = "live")]
+        reuse: bool,
     },
     /// Benchmarks with their tables: `sablier bench sort|threads|sizes|stability|accuracy|liggghts`
     /// (docs/performance.md). Timings are ratios measured in one run.
@@ -131,6 +136,16 @@ enum BenchKind {
     Stability,
     /// Work-precision: collision errors against the cost of a simulated second, per integrator and dt.
     Accuracy,
+    /// Work skipped when a scene does not need it: spheres integrate no quaternions (saving, and
+    /// the same bits).
+    Skip {
+        /// Grains.
+        #[arg(long, default_value_t = 20_000)]
+        grains: usize,
+        /// Steps per round (3 rounds per variant, alternating).
+        #[arg(long, default_value_t = 200)]
+        steps: u64,
+    },
     /// Throughput of LIGGGHTS and sablier on the same packed box, one thread each (needs `liggghts`).
     Liggghts {
         /// Grains.
@@ -157,6 +172,7 @@ fn main() {
             BenchKind::Stability => bench_stability(),
             BenchKind::Accuracy => bench_accuracy(),
             BenchKind::Liggghts { grains, steps } => bench_liggghts(grains, steps),
+            BenchKind::Skip { grains, steps } => bench_skip(grains, steps),
         },
         Command::Analyze { run } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
             println!(
@@ -176,7 +192,7 @@ fn main() {
             println!("written: {}", s.files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
             0
         }),
-        Command::Validate { code, case, live, store } => validate(&code, &case, live, store),
+        Command::Validate { code, case, live, store, reuse } => validate(&code, &case, live, store, reuse),
         Command::Check { scene, sets } => load(scene.as_deref(), &sets).and_then(|s| check(&s)),
     };
     match result {
@@ -262,7 +278,7 @@ type Reference = Vec<(String, String, f64)>;
 type LiveRun = Box<dyn Fn() -> Result<(Reference, String), Error>>;
 type Compare = Box<dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>>;
 
-fn validate(code: &str, case: &str, live: bool, store: bool) -> Result<i32, Error> {
+fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Result<i32, Error> {
     use sablier::validate::liggghts;
     if code != "liggghts" {
         return Err(Error::invalid("code", code, "liggghts"));
@@ -304,7 +320,7 @@ fn validate(code: &str, case: &str, live: bool, store: bool) -> Result<i32, Erro
                     let mut version = String::new();
                     for c in hopper::hopper_cases() {
                         println!("hopper: LIGGGHTS on {} ({} grains) ...", c.name, c.grains);
-                        let (rec, v) = hopper::run_liggghts_hopper(&c, &work.join(&c.name))?;
+                        let (rec, v) = hopper::run_liggghts_hopper(&c, &work.join(&c.name), reuse)?;
                         version = v;
                         rows.extend(hopper::reference_rows(&c, &hopper::quantities(&c, &rec)?));
                     }
@@ -558,23 +574,26 @@ fn bench_sizes(grain_steps: f64) -> Result<i32, Error> {
 fn bench_stability() -> Result<i32, Error> {
     use sablier::bench::{STABILITY_FACTORS, stability};
     println!(
-        "bench stability: head-on grain-grain collisions (R = 5 mm, 8000 kg/m³), dt = f x the advised limit, f in {STABILITY_FACTORS:?} ({})",
+        "bench stability: head-on grain-grain collisions (R = 5 mm, 8000 kg/m³), dt = f x the advised limit at 2 m/s, \
+         f in {STABILITY_FACTORS:?} ({})",
         machine()
     );
     println!(
-        "| model | integrator | impact speed (m/s) | advised limit (s) | largest dt within 1 % of converged e (s) | first failing dt (s) | failing dt / limit |\n|---|---|---|---|---|---|---|"
+        "| model | integrator | impact speed (m/s) | limit at 2 m/s (s) | limit told this speed (s) | largest dt with e within \
+         0.01 (s) | first failing dt (s) | failing dt / limit told this speed |\n|---|---|---|---|---|---|---|---|"
     );
     for r in stability()? {
         let f = |x: Option<f64>| x.map_or("none swept".into(), |v| format!("{v:.3e}"));
         println!(
-            "| {} | {} | {} | {:.3e} | {} | {} | {} |",
+            "| {} | {} | {} | {:.3e} | {:.3e} | {} | {} | {} |",
             r.model.name(),
             r.integrator,
             r.speed,
             r.predicted,
+            r.predicted_at_speed,
             f(r.accurate_to),
             f(r.fails_at),
-            r.fails_at.map_or("> 5".into(), |v| format!("{:.2}", v / r.predicted))
+            r.fails_at.map_or("> 5".into(), |v| format!("{:.2}", v / r.predicted_at_speed))
         );
     }
     Ok(0)
@@ -588,7 +607,7 @@ fn bench_accuracy() -> Result<i32, Error> {
     );
     let points = accuracy()?;
     println!(
-        "| model | integrator | dt (s) | restitution error | duration error | wall s per simulated s (2,000 grains) |\n|---|---|---|---|---|---|"
+        "| model | integrator | dt (s) | restitution error (absolute) | duration error (relative) | wall s per simulated s (2,000 grains) |\n|---|---|---|---|---|---|"
     );
     for p in &points {
         println!(
@@ -646,6 +665,25 @@ fn bench_accuracy() -> Result<i32, Error> {
         .map_err(|e| Error::Io { path: dir.display().to_string(), source: std::io::Error::other(e) })?;
         println!("plot: {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
     }
+    Ok(0)
+}
+
+fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
+    let s = sablier::bench::skip_orientation(grains, steps)?;
+    println!(
+        "bench skip: packed box of {grains} grains, thesis law, Gear-5, dt 1e-6 s, {steps} steps x 3 rounds, {} threads ({})",
+        rayon::current_num_threads(),
+        machine()
+    );
+    println!(
+        "| work | grain-steps/s without | with | saving | position difference / travel | spin difference / max spin |\n\
+         |---|---|---|---|---|---|\n| quaternions of spheres (Gear-5, eq. 4.7-4.12) | {:.3e} | {:.3e} | {:.0} % | {:.1e} | {:.1e} |",
+        s.without,
+        s.with,
+        100.0 * (1.0 - s.with / s.without),
+        s.position_difference,
+        s.spin_difference
+    );
     Ok(0)
 }
 

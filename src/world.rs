@@ -29,6 +29,24 @@ struct SlotOut {
     torque_j: Vec3,
 }
 
+/// What the pair loop reads of a grain, packed together (position, radius; velocity, mass; angular
+/// velocity): one or two cache lines per neighbour instead of one per array. Refilled from the
+/// particle arrays at every force evaluation.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+struct GrainView {
+    /// Centre (m).
+    x: Vec3,
+    /// Radius (m).
+    r: f64,
+    /// Velocity (m/s).
+    v: Vec3,
+    /// Mass (kg).
+    m: f64,
+    /// Angular velocity, world frame (rad/s).
+    w: Vec3,
+}
+
 /// One contact for output: the two parties, the contact point (m) and a force (N).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactRecord {
@@ -74,6 +92,8 @@ pub struct World<L: ContactLaw> {
     pair_out: Vec<SlotOut>,
     #[serde(skip)]
     wall_out: Vec<SlotOut>,
+    #[serde(skip)]
+    views: Vec<GrainView>,
     initialised: bool,
 }
 
@@ -119,6 +139,7 @@ impl<L: ContactLaw> World<L> {
             sort_grains: false,
             pair_out: Vec::new(),
             wall_out: Vec::new(),
+            views: Vec::new(),
             initialised: false,
         })
     }
@@ -231,6 +252,11 @@ impl<L: ContactLaw> World<L> {
         let nl = &mut self.neighbours;
         self.pair_out.resize(nl.pairs.len(), SlotOut::default());
         self.wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
+        self.views.resize(p.len(), GrainView::default());
+        self.views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
+            *g = GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i] };
+        });
+        let views = &self.views;
 
         nl.pairs
             .par_iter()
@@ -238,7 +264,7 @@ impl<L: ContactLaw> World<L> {
             .zip(self.pair_out.par_iter_mut())
             .with_min_len(1024)
             .for_each(|((pair, hist), out)| {
-                *out = pair_contact(&law, p, pair[0] as usize, pair[1] as usize, hist, dt);
+                *out = pair_contact(&law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
             });
         let walls = &self.walls;
         nl.wall_pairs
@@ -325,6 +351,7 @@ impl<L: ContactLaw> World<L> {
             + n.reference_len() * std::mem::size_of::<Vec3>()
             + b(&self.pair_out)
             + b(&self.wall_out)
+            + b(&self.views)
     }
 
     /// Re-create the scratch arrays after deserialisation; the next step refills them.
@@ -393,18 +420,18 @@ impl<L: ContactLaw> World<L> {
     }
 }
 
-/// The contact between grains `i` and `j`, if any; resets the history when they are apart.
+/// The contact between grains `a` and `b` (their packed views), if any; resets the history when
+/// they are apart.
 #[inline(always)]
 fn pair_contact<L: ContactLaw>(
     law: &L,
-    p: &Particles,
-    i: usize,
-    j: usize,
+    a: &GrainView,
+    b: &GrainView,
     hist: &mut TangentialHistory,
     dt: f64,
 ) -> SlotOut {
-    let d = p.position[j] - p.position[i];
-    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let d = b.x - a.x;
+    let (ri, rj) = (a.r, b.r);
     let sum = ri + rj;
     let dist2 = d.norm_squared();
     if dist2 >= sum * sum || dist2 == 0.0 {
@@ -417,9 +444,8 @@ fn pair_contact<L: ContactLaw>(
     let normal = d / dist;
     let overlap = sum - dist;
     let (lever_i, lever_j) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
-    let (rate, vt) =
-        relative_kinematics(&normal, lever_i, lever_j, &p.velocity[i], &p.velocity[j], &p.omega[i], &p.omega[j]);
-    let (mi, mj) = (p.mass[i], p.mass[j]);
+    let (rate, vt) = relative_kinematics(&normal, lever_i, lever_j, &a.v, &b.v, &a.w, &b.w);
+    let (mi, mj) = (a.m, b.m);
     let g = ContactGeometry {
         normal,
         overlap,

@@ -20,7 +20,7 @@
 //! - run time (case 5): LIGGGHTS' loop time and ours, one thread each.
 //!
 //! Walls: in LIGGGHTS the cone is an STL mesh that we write ([`MESH_SEGMENTS`] azimuthal segments:
-//! the chord sag r (1 − cos(π/n)) stays below 2 µm at r = 0.1 m), the plate a `primitive zplane`
+//! the chord sag r (1 − cos(π/n)) is 0.24 µm at r = 0.1 m), the plate a `primitive zplane`
 //! and the guard above the rim a `primitive zcylinder` (LIGGGHTS takes one mesh wall fix; its
 //! cylinder is infinite where ours starts at the rim, which the settled packing never reaches). In
 //! sablier they are analytic walls, and the orifice edge is our virtual grain of radius R/2 where
@@ -39,8 +39,22 @@ use std::path::Path;
 pub const FRAME: f64 = 0.005;
 /// Height bands of the wall pressure profile.
 pub const BANDS: usize = 5;
-/// Azimuthal segments of the cone mesh.
-pub const MESH_SEGMENTS: usize = 720;
+/// Azimuthal segments of the cone mesh. With 720 the facets' sag (1 µm at r = 0.1 m, against wall
+/// overlaps of tens of µm in the first impacts) lowered LIGGGHTS' kinetic energy at t = 0.05 s by
+/// 1.8e-3 relative to ours; with 1440 the two agree to 1.5e-5 (measured on the D = 8R case,
+/// 2026-12-12). 2880 segments make LIGGGHTS 3.8 abort while setting up the mesh.
+pub const MESH_SEGMENTS: usize = 1440;
+
+/// The faceting error left with [`MESH_SEGMENTS`], relative: the sag scales as n⁻², so a quarter of
+/// the 1.8e-3 measured at 720 segments, rounded up. Added to the tolerance of the settling rows.
+pub const FACETING: f64 = 5e-4;
+
+/// Our settling realisations per case (the main run and 4 shifted ones).
+pub const REALISATIONS: usize = 5;
+
+/// The two-sided 99 % quantile of Student's t with `REALISATIONS − 1` = 4 degrees of freedom: the
+/// scatter of 5 realisations is itself uncertain, so 3σ would be a 90 % bound.
+pub const T99_4DOF: f64 = 4.604;
 /// Discharge time after the opening excluded from the rate and the profiles (s).
 pub const TRANSIENT: f64 = 0.3;
 
@@ -386,13 +400,11 @@ fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {
     }
 }
 
-/// Run a case in LIGGGHTS in `workdir` (created); the record and the LIGGGHTS version line.
-pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path) -> Result<(HopperRecord, String), Error> {
+/// Run a case in LIGGGHTS in `workdir` (created); the record and the LIGGGHTS version line. With
+/// `reuse`, a finished LIGGGHTS run of the very same deck and data already in `workdir` is read
+/// again instead of re-run (to re-analyse after a change of the analysis).
+pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Result<(HopperRecord, String), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
-    if workdir.exists() {
-        std::fs::remove_dir_all(workdir).map_err(io)?;
-    }
-    std::fs::create_dir_all(workdir).map_err(io)?;
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
     let k = scene.container();
@@ -403,11 +415,28 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path) -> Result<(HopperReco
     let half = k.top_radius + 4.0 * r;
     let lo = Vec3::new(-half, -half, k.z_orifice - scene.reinsert_below() - 4.0 * r);
     let hi = Vec3::new(half, half, top);
-    std::fs::write(workdir.join("data.case"), hopper_data(&c.name, &initial, scene.grains.density, lo, hi))
-        .map_err(io)?;
-    std::fs::write(workdir.join("cone.stl"), revolution_stl("cone", &cone_rings(&k), MESH_SEGMENTS)).map_err(io)?;
-    std::fs::write(workdir.join("in.case"), hopper_input(c, &scene, dt)).map_err(io)?;
-    let (text, version) = super::liggghts::invoke_liggghts(workdir)?;
+    let data = hopper_data(&c.name, &initial, scene.grains.density, lo, hi);
+    let deck = hopper_input(c, &scene, dt);
+    let same = |f: &str, text: &str| std::fs::read_to_string(workdir.join(f)).is_ok_and(|t| t == text);
+    let log = std::fs::read_to_string(workdir.join("log.liggghts")).unwrap_or_default();
+    let (text, version) = if reuse
+        && same("in.case", &deck)
+        && same("data.case", &data)
+        && log.matches("Loop time of").count() == 2
+    {
+        let version =
+            log.lines().find(|l| l.contains("LIGGGHTS")).unwrap_or("LIGGGHTS (version not printed)").trim().to_string();
+        (log, version)
+    } else {
+        if workdir.exists() {
+            std::fs::remove_dir_all(workdir).map_err(io)?;
+        }
+        std::fs::create_dir_all(workdir).map_err(io)?;
+        std::fs::write(workdir.join("data.case"), &data).map_err(io)?;
+        std::fs::write(workdir.join("cone.stl"), revolution_stl("cone", &cone_rings(&k), MESH_SEGMENTS)).map_err(io)?;
+        std::fs::write(workdir.join("in.case"), &deck).map_err(io)?;
+        super::liggghts::invoke_liggghts(workdir)?
+    };
     let fail = |what: String| Error::Io {
         path: workdir.join("log.liggghts").display().to_string(),
         source: std::io::Error::other(format!(
@@ -475,7 +504,7 @@ pub struct HopperQuantities {
     pub rate: Option<Estimate>,
     /// Profile points after the transient.
     pub profile: Vec<ProfilePoint>,
-    /// Power-law exponents of v_c and v_w over the fitted range, with their errors.
+    /// Power-law exponents of v_c and v_w over the fitted range, with their block-averaged errors.
     pub exponent_c: Option<Estimate>,
     /// See `exponent_c`.
     pub exponent_w: Option<Estimate>,
@@ -590,21 +619,47 @@ pub fn quantities(c: &HopperCase, rec: &HopperRecord) -> Result<HopperQuantities
         .collect();
     q.rate = rate(&rec.discharge, plane, t_open + TRANSIENT, t_open + c.discharge);
     let rho_top = k.z_cone_top;
-    let mut prof = Profiles::new(k.theta, 6e-3, 2e-3, rho_top);
-    for f in rec.discharge.iter().filter(|f| f.time >= t_open + TRANSIENT - 1e-9) {
-        let keep: Vec<usize> = (0..f.id.len()).filter(|&i| f.position[i].z > k.z_orifice).collect();
-        let pos: Vec<Vec3> = keep.iter().map(|&i| f.position[i]).collect();
-        let vel: Vec<Vec3> = keep.iter().map(|&i| f.velocity[i]).collect();
-        prof.add(&pos, &vel);
-    }
-    q.profile = prof.points();
+    let steady: Vec<&Frame> = rec.discharge.iter().filter(|f| f.time >= t_open + TRANSIENT - 1e-9).collect();
+    let profiles_of = |frames: &[&Frame]| {
+        let mut prof = Profiles::new(k.theta, 6e-3, 2e-3, rho_top);
+        for f in frames {
+            let keep: Vec<usize> = (0..f.id.len()).filter(|&i| f.position[i].z > k.z_orifice).collect();
+            let pos: Vec<Vec3> = keep.iter().map(|&i| f.position[i]).collect();
+            let vel: Vec<Vec3> = keep.iter().map(|&i| f.velocity[i]).collect();
+            prof.add(&pos, &vel);
+        }
+        prof.points()
+    };
+    q.profile = profiles_of(&steady);
     let (lo, hi) = fit_range(&k);
-    let fitted: Vec<&ProfilePoint> =
-        q.profile.iter().filter(|p| p.rho >= lo && p.rho <= hi && p.v_c.is_finite() && p.v_w.is_finite()).collect();
-    let rho: Vec<f64> = fitted.iter().map(|p| p.rho).collect();
-    let est = |v: Vec<f64>| fit::power_law(&rho, &v).map(|f| Estimate { value: f.exponent, error: f.exponent_error });
-    q.exponent_c = est(fitted.iter().map(|p| p.v_c).collect());
-    q.exponent_w = est(fitted.iter().map(|p| p.v_w).collect());
+    let exponents = |points: &[ProfilePoint]| {
+        let fitted: Vec<&ProfilePoint> =
+            points.iter().filter(|p| p.rho >= lo && p.rho <= hi && p.v_c.is_finite() && p.v_w.is_finite()).collect();
+        let rho: Vec<f64> = fitted.iter().map(|p| p.rho).collect();
+        let n = |v: Vec<f64>| fit::power_law(&rho, &v).map(|f| f.exponent);
+        (n(fitted.iter().map(|p| p.v_c).collect()), n(fitted.iter().map(|p| p.v_w).collect()))
+    };
+    // The exponents' errors from 6 blocks of consecutive frames (block averaging): the regression's
+    // own standard error assumes independent points, but neighbouring windows share grains.
+    let (n_c, n_w) = exponents(&q.profile);
+    let blocks = 6;
+    let per = steady.len() / blocks;
+    let block_n: Vec<Pair> =
+        (0..blocks).filter(|_| per >= 2).map(|b| exponents(&profiles_of(&steady[b * per..(b + 1) * per]))).collect();
+    type Pair = (Option<f64>, Option<f64>);
+    let with_error = |value: Option<f64>, pick: fn(&Pair) -> Option<f64>| {
+        let xs: Vec<f64> = block_n.iter().filter_map(pick).collect();
+        let value = value?;
+        let error = if xs.len() >= 3 {
+            let m = xs.iter().sum::<f64>() / xs.len() as f64;
+            (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() as f64 - 1.0) / xs.len() as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        Some(Estimate { value, error })
+    };
+    q.exponent_c = with_error(n_c, |b| b.0);
+    q.exponent_w = with_error(n_w, |b| b.1);
     q.loop_time = rec.loop_time;
     q.grain_steps_per_s = rec.grain_steps / rec.loop_time;
     Ok(q)
@@ -678,14 +733,21 @@ pub fn reference_rows(c: &HopperCase, q: &HopperQuantities) -> Vec<(String, Stri
     v
 }
 
-/// Run a case in sablier with the initial x of the first grain shifted by `shift` (m): another
-/// realisation of the same settling (the packing is chaotic, so 1e-9 m grows to grain-size
-/// differences), to measure how far two runs of one code scatter. Settling only.
+/// Run a case in sablier with every initial position shifted by a random vector of components up
+/// to `shift` (m, seeded by its value; 0: no shift): another realisation of the same settling (the
+/// packing is chaotic, so 1e-9 m grows to grain-size differences once the grains collide), to
+/// measure how far two runs of one code scatter. Settling only.
 pub fn run_sablier_settling_realisation(c: &HopperCase, shift: f64) -> Result<HopperRecord, Error> {
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
     let mut world = Run::new(scene, liggghts_law_of(c)?, dt)?.world;
-    world.particles.position[0].x += shift;
+    if shift != 0.0 {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(shift.to_bits());
+        for x in world.particles.position.iter_mut() {
+            *x += Vec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)) * shift;
+        }
+    }
     let every = steps(FRAME, dt);
     let mut rec = HopperRecord::default();
     for k in 1..=steps(c.settle, dt) {
@@ -724,10 +786,12 @@ pub fn chi2_99_per_dof(dof: usize) -> f64 {
     (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
 }
 
-/// Settling rows: each quantity of our main run against LIGGGHTS, in units of the scatter of our
-/// own realisations. `realisations` holds our main run and the shifted ones; the scatter σ is their
-/// standard deviation, the difference of two independent realisations has σ√2, and the row agrees
-/// within 3 of those (the settling is chaotic: the two codes are two more realisations).
+/// Settling rows: each quantity of our main run against LIGGGHTS, relative to the LIGGGHTS value.
+/// The settling is chaotic once grains collide, so the two codes can only agree as two realisations
+/// do: σ is the standard deviation of our [`REALISATIONS`] realisations, the difference of two
+/// independent realisations has σ√2, and the row agrees within `T99_4DOF · σ√2` (99 %) plus the
+/// mesh's [`FACETING`] error. Before the grains collide (t ≤ 0.05 s) σ is tiny and the faceting
+/// term is the tolerance.
 pub fn compare_settling(
     c: &HopperCase,
     realisations: &[HopperQuantities],
@@ -743,21 +807,23 @@ pub fn compare_settling(
             let xs: Vec<f64> = values.iter().filter_map(|v| v.get(k).map(|x| x.1)).collect();
             let m = xs.iter().sum::<f64>() / xs.len() as f64;
             let sd = (xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (xs.len() as f64 - 1.0)).sqrt();
+            let scale = l.abs().max(1e-300);
             Some(super::liggghts::Row {
                 case: c.name.clone(),
                 quantity: name.clone(),
                 liggghts: l,
                 sablier: *ours,
-                difference: (ours - l).abs() / (sd * std::f64::consts::SQRT_2),
-                tolerance: 3.0,
-                basis: super::liggghts::Basis::Sigma,
+                difference: (ours - l).abs() / scale,
+                tolerance: T99_4DOF * sd * std::f64::consts::SQRT_2 / scale + FACETING,
+                basis: super::liggghts::Basis::Relative,
             })
         })
         .collect()
 }
 
-/// Discharge rows (case 4): the rate and the exponents within the combined 2σ (block-averaged and
-/// fit errors), the profiles v_c, v_w and I_LMF by χ²/dof against its 99 % quantile.
+/// Discharge rows (case 4): the rate and the exponents within the combined 2σ (block-averaged
+/// errors of both codes), the profiles v_c, v_w and I_LMF by χ²/dof over non-overlapping windows
+/// against its 99 % quantile.
 pub fn compare_discharge(
     c: &HopperCase,
     ours: &HopperQuantities,
@@ -792,7 +858,8 @@ pub fn compare_discharge(
         let mut chi2 = 0.0;
         let mut dof = 0;
         let (mut lsum, mut osum) = (0.0, 0.0);
-        for p in ours.profile.iter().filter(|p| p.rho >= lo && p.rho <= hi) {
+        // Every third point: windows of 6 mm every 2 mm overlap, and χ² needs independent points.
+        for p in ours.profile.iter().filter(|p| p.rho >= lo && p.rho <= hi).step_by(3) {
             let at = format!("{:.3}", p.rho);
             let l = match name {
                 "i_lmf" => match (
@@ -854,7 +921,7 @@ pub fn compare_run_time(
     })
 }
 
-/// Our side of a case for the comparison: the main run and two shifted settling realisations, on
+/// Our side of a case for the comparison: the main run and the shifted settling realisations, on
 /// one thread (as LIGGGHTS runs); the main run's quantities first.
 pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQuantities>, Error> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -864,7 +931,8 @@ pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQu
     pool.install(|| {
         let main = if with_discharge { run_sablier_hopper(c)? } else { run_sablier_settling_realisation(c, 0.0)? };
         let mut out = vec![quantities(c, &main)?];
-        for shift in [1e-9, 2e-9] {
+        for k in 1..REALISATIONS {
+            let shift = 1e-9 * k as f64;
             out.push(quantities(c, &run_sablier_settling_realisation(c, shift)?)?);
         }
         Ok(out)
