@@ -32,6 +32,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod clump;
 pub mod contact;
 pub mod error;
 pub mod integrate;

@@ -74,11 +74,18 @@ pub struct HopperCase {
 }
 
 /// The hopper cases of the issue: Θ = 60°, D = 8R, 12R, 16R, 3,000 grains, 0.5 s of settling and
-/// 1.5 s of discharge (1.2 s steady).
+/// 1.5 s of discharge (1.2 s steady); 0.9 s for D = 16R, which empties the hopper in 1.35 s (a
+/// quarter of the grains is left at 0.9 s, and the rate is still constant there).
 pub fn hopper_cases() -> Vec<HopperCase> {
-    [8.0, 12.0, 16.0]
+    [(8.0, 1.5), (12.0, 1.5), (16.0, 0.9)]
         .iter()
-        .map(|&d| HopperCase { name: format!("hopper_d{d}r"), d_over_r: d, grains: 3000, settle: 0.5, discharge: 1.5 })
+        .map(|&(d, discharge)| HopperCase {
+            name: format!("hopper_d{d}r"),
+            d_over_r: d,
+            grains: 3000,
+            settle: 0.5,
+            discharge,
+        })
         .collect()
 }
 
