@@ -408,3 +408,73 @@ fn sphere_on_incline_rolls_or_slides() {
     println!("LIGGGHTS sliding: a = {a:.5} vs {expected:.5}");
     assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Clumps: the intermediate-axis (Dzhanibekov) instability of an asymmetric clump
+
+/// K(k) = ∫₀^{π/2} dθ / sqrt(1 − k² sin² θ) by the arithmetic-geometric mean.
+fn elliptic_k(k2: f64) -> f64 {
+    let (mut a, mut b) = (1.0f64, (1.0 - k2).sqrt());
+    for _ in 0..60 {
+        let (a1, b1) = (0.5 * (a + b), (a * b).sqrt());
+        a = a1;
+        b = b1;
+    }
+    std::f64::consts::PI / (2.0 * a)
+}
+
+/// An L-shaped clump of three unequal spheres (principal moments I1 < I2 < I3 from
+/// `sablier::clump`) spun mostly about its intermediate axis, torque-free. Euler's equations give
+/// ω₂(t) ∝ sn(λt, k), so the body flips with the full period 4K(k)/λ, λ = sqrt((I3 − I2)(L² − 2E I1)
+/// / (I1 I2 I3)), k² = (I2 − I1)(2E I3 − L²) / ((I3 − I2)(L² − 2E I1)) (Landau & Lifshitz,
+/// *Mechanics*, §37, for L² > 2E I2). The measured period (mean spacing of the sign changes of the
+/// body-frame ω₂, times two) within 2 % (the bound; Gear-5 at ω dt = 1e-3 is far more
+/// accurate), energy and world-frame angular momentum within 1e-6 relative over 1e6 steps.
+#[test]
+fn clump_intermediate_axis_flips_with_the_analytic_period() {
+    use sablier::clump::ClumpTemplate;
+    let t = ClumpTemplate::new(
+        vec![Vec3::zeros(), Vec3::new(2.0 * R, 0.0, 0.0), Vec3::new(0.0, 3.0 * R, 0.0)],
+        vec![R, 0.8 * R, 0.6 * R],
+    )
+    .unwrap();
+    let b = t.rigid_body(DENSITY).unwrap();
+    let i = b.principal_moments;
+    assert!(i.x < i.y && i.y < i.z, "{i:?}");
+    let w0 = Vec3::new(0.02, 10.0, 0.05); // rad/s, body frame = world frame at t = 0
+    let e = 0.5 * (i.x * w0.x * w0.x + i.y * w0.y * w0.y + i.z * w0.z * w0.z);
+    let l2 = (i.x * w0.x).powi(2) + (i.y * w0.y).powi(2) + (i.z * w0.z).powi(2);
+    assert!(l2 > 2.0 * e * i.y, "the L² > 2E I2 branch");
+    let lambda = ((i.z - i.y) * (l2 - 2.0 * e * i.x) / (i.x * i.y * i.z)).sqrt();
+    let k2 = (i.y - i.x) * (2.0 * e * i.z - l2) / ((i.z - i.y) * (l2 - 2.0 * e * i.x));
+    let period = 4.0 * elliptic_k(k2) / lambda;
+    let mut p = Particles::new(true);
+    p.push_body(Vec3::zeros(), Vec3::zeros(), w0, 2.0 * R, b.mass, i, sablier::Quat::identity());
+    let dt = 1e-4;
+    let steps = 1_000_000u64;
+    let c = GearCoefficients::VELOCITY_DEPENDENT;
+    gear5::initialise_accelerations(&mut p, Vec3::zeros());
+    let (l0, e0) = (p.spin_angular_momentum(0), p.kinetic_energy());
+    let mut crossings = Vec::new();
+    let mut last = p.omega_body(0).y;
+    for step in 1..=steps {
+        gear5::predict(&mut p, dt);
+        gear5::correct(&mut p, &c, Vec3::zeros(), dt);
+        let w2 = p.omega_body(0).y;
+        if w2.signum() != last.signum() {
+            // Linear interpolation of the zero between the steps.
+            crossings.push((step as f64 - 1.0 + last / (last - w2)) * dt);
+        }
+        last = w2;
+    }
+    assert!(crossings.len() >= 4, "{} flips in {} s; period {period} s", crossings.len(), steps as f64 * dt);
+    let measured = 2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let dl = (p.spin_angular_momentum(0) - l0).norm() / l0.norm();
+    let de = (p.kinetic_energy() - e0).abs() / e0;
+    println!(
+        "flip period {measured:.6} s vs 4K/λ = {period:.6} s ({} crossings); ΔL/L {dl:.1e}, ΔE/E {de:.1e}",
+        crossings.len()
+    );
+    assert!((measured / period - 1.0).abs() < 0.02, "{measured} vs {period}");
+    assert!(dl < 1e-6 && de < 1e-6, "ΔL/L {dl}, ΔE/E {de}");
+}
