@@ -466,3 +466,60 @@ pub fn skip_orientation(grains: usize, steps: u64) -> Result<SkipOrientation, Er
         spin_difference: dw / wmax.max(1e-300),
     })
 }
+
+/// The LAMMPS deck of the throughput case: the same packed box and walls with the classic
+/// `pair_style gran/hertz/history` (Hertz with shear history; Kn = 4/3 Y* = 1e8 Pa gives the same
+/// elastic force as our law, its damping and tangential constants are of the same cost but not the
+/// same values: a throughput comparison, not a validation), `fix nve/sphere`, no gravity.
+pub fn lammps_box_input(top: f64, dt: f64, steps: u64, skin: f64) -> String {
+    let mut x = String::from("# sablier bench liggghts: the packed box for LAMMPS (written by sablier::bench)\n");
+    x += "atom_style sphere\natom_modify map array\nboundary f f f\nnewton off\ncomm_modify vel yes\nunits si\n";
+    x += "read_data data.case\n";
+    x += &format!("neighbor {skin:e} bin\nneigh_modify delay 0\n");
+    let coeffs = "1e8 NULL 5e4 NULL 0.6 1";
+    x += &format!("pair_style gran/hertz/history {coeffs}\npair_coeff * *\n");
+    x += &format!("timestep {dt:e}\n");
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        x += &format!("fix w{k} all wall/gran hertz/history {coeffs} {axis}plane 0.0 {top:e}\n");
+    }
+    x += "fix integr all nve/sphere\nthermo 100000\n";
+    x += &format!("run {steps}\n");
+    x
+}
+
+/// LAMMPS' grain-steps per second on the packed box (one process), if `lmp` runs; its version line.
+pub fn lammps_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -> Result<(f64, String), Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    std::fs::create_dir_all(workdir).map_err(io)?;
+    let (p, walls) = packed_box(grains, 1);
+    let top = match walls[3].shape {
+        crate::walls::WallShape::Plane { point, .. } => point.x,
+        _ => unreachable!("packed_box's fourth wall is the plane x = top"),
+    };
+    let data = crate::validate::hopper::hopper_data("bench", &p, 8000.0, Vec3::repeat(-0.01), Vec3::repeat(top + 0.01));
+    std::fs::write(workdir.join("data.case"), data).map_err(io)?;
+    std::fs::write(workdir.join("in.case"), lammps_box_input(top, 1e-5, steps, 1e-3)).map_err(io)?;
+    let out = std::process::Command::new("lmp")
+        .args(["-in", "in.case", "-echo", "none", "-log", "log.lammps"])
+        .current_dir(workdir)
+        .output()
+        .map_err(|e| Error::Io {
+            path: "lmp".into(),
+            source: std::io::Error::new(e.kind(), format!("{e} (apt-get install -y lammps)")),
+        })?;
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let version =
+        text.lines().find(|l| l.starts_with("LAMMPS (")).unwrap_or("LAMMPS (version not printed)").trim().to_string();
+    let loop_time: f64 = text
+        .lines()
+        .find(|l| l.starts_with("Loop time of"))
+        .and_then(|l| l.split_whitespace().nth(3)?.parse().ok())
+        .ok_or_else(|| Error::Io {
+            path: workdir.join("log.lammps").display().to_string(),
+            source: std::io::Error::other(format!(
+                "no loop time; LAMMPS said: {}",
+                text.lines().rev().take(5).collect::<Vec<_>>().join(" | ")
+            )),
+        })?;
+    Ok((grains as f64 * steps as f64 / loop_time, version))
+}

@@ -696,6 +696,7 @@ fn bench_liggghts(grains: usize, steps: u64) -> Result<i32, Error> {
         machine()
     );
     println!("{}", t.version);
+    let lammps = sablier::bench::lammps_throughput(grains, steps, Path::new("validation/scratch/bench-lammps"));
     println!(
         "| code | grain-steps/s |\n|---|---|\n| LIGGGHTS (pair {:.0} % of its loop) | {:.3e} |\n| sablier | {:.3e} |\n| ratio sablier/LIGGGHTS | {:.2} |",
         100.0 * t.liggghts_pair_fraction,
@@ -703,6 +704,13 @@ fn bench_liggghts(grains: usize, steps: u64) -> Result<i32, Error> {
         t.sablier,
         t.sablier / t.liggghts
     );
+    match lammps {
+        Ok((l, version)) => println!(
+            "| LAMMPS, gran/hertz/history ({version}) | {l:.3e} |\n| ratio sablier/LAMMPS | {:.2} |",
+            t.sablier / l
+        ),
+        Err(e) => println!("(LAMMPS not measured: {e})"),
+    }
     Ok(0)
 }
 
