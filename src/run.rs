@@ -148,6 +148,7 @@ impl<L: ContactLaw> Run<L> {
         // Grains sorted by cell at each rebuild: 1.03-1.05× at 10,000 loosely packed grains
         // (`sablier bench`, docs/performance.md); more where the arrays outgrow the caches.
         world.sort_grains = scene.integration.sort_grains;
+        world.keep_pair_forces = scene.output.grain_contacts;
         let o = &scene.output;
         let every = Every {
             energy: steps_of(o.energy_interval, dt),

@@ -94,6 +94,12 @@ pub struct World<L: ContactLaw> {
     wall_out: Vec<SlotOut>,
     #[serde(skip)]
     views: Vec<GrainView>,
+    /// Keep every pair's force of the last evaluation for [`World::grain_contacts`]. Without it, a
+    /// one-thread evaluation adds the pair forces straight into the grains (same summation order,
+    /// so the same bits as the gather of the parallel path) and keeps none. Not serialised: the run
+    /// sets it from its scene.
+    #[serde(skip)]
+    pub keep_pair_forces: bool,
     initialised: bool,
 }
 
@@ -140,6 +146,7 @@ impl<L: ContactLaw> World<L> {
             pair_out: Vec::new(),
             wall_out: Vec::new(),
             views: Vec::new(),
+            keep_pair_forces: false,
             initialised: false,
         })
     }
@@ -250,22 +257,42 @@ impl<L: ContactLaw> World<L> {
         let dt = self.dt;
         let p = &self.particles;
         let nl = &mut self.neighbours;
-        self.pair_out.resize(nl.pairs.len(), SlotOut::default());
         self.wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
         self.views.resize(p.len(), GrainView::default());
         self.views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
             *g = GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i] };
         });
         let views = &self.views;
-
-        nl.pairs
-            .par_iter()
-            .zip(nl.pair_history.par_iter_mut())
-            .zip(self.pair_out.par_iter_mut())
-            .with_min_len(1024)
-            .for_each(|((pair, hist), out)| {
-                *out = pair_contact(&law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
-            });
+        // One thread and no pair forces to keep: add each pair straight into its two grains. The
+        // pairs come in slot order, so every grain receives its contributions in the order of its
+        // incidence list, as the gather below sums them: the same bits.
+        let direct = rayon::current_num_threads() == 1 && !self.keep_pair_forces;
+        if direct {
+            self.pair_out.clear();
+            let force = &mut self.particles.force;
+            let torque = &mut self.particles.torque;
+            force.iter_mut().for_each(|f| *f = Vec3::zeros());
+            torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+            for (pair, hist) in nl.pairs.iter().zip(nl.pair_history.iter_mut()) {
+                let (i, j) = (pair[0] as usize, pair[1] as usize);
+                let o = pair_contact(&law, &views[i], &views[j], hist, dt);
+                force[i] += o.force;
+                torque[i] += o.torque_i;
+                force[j] -= o.force;
+                torque[j] += o.torque_j;
+            }
+        } else {
+            self.pair_out.resize(nl.pairs.len(), SlotOut::default());
+            nl.pairs
+                .par_iter()
+                .zip(nl.pair_history.par_iter_mut())
+                .zip(self.pair_out.par_iter_mut())
+                .with_min_len(1024)
+                .for_each(|((pair, hist), out)| {
+                    *out = pair_contact(&law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
+                });
+        }
+        let p = &self.particles;
         let walls = &self.walls;
         nl.wall_pairs
             .par_iter()
@@ -280,6 +307,13 @@ impl<L: ContactLaw> World<L> {
         let wall_out = &self.wall_out;
         let nl = &self.neighbours;
         let Particles { force, torque, .. } = &mut self.particles;
+        if direct {
+            for (pair, o) in nl.wall_pairs.iter().zip(wall_out) {
+                force[pair[0] as usize] += o.force;
+                torque[pair[0] as usize] += o.torque_i;
+            }
+            return;
+        }
         force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(g, (f, t))| {
             let mut fsum = Vec3::zeros();
             let mut tsum = Vec3::zeros();
@@ -382,7 +416,9 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Every grain-grain contact at the last force evaluation: the two grain ids, the contact
-    /// point (m) and the force on the first grain (N).
+    /// point (m) and the force on the first grain (N). Needs [`World::keep_pair_forces`] when the
+    /// evaluation ran on one thread (otherwise the pair forces were added to the grains and not
+    /// kept, and this is empty).
     pub fn grain_contacts(&self) -> Vec<ContactRecord> {
         let p = &self.particles;
         self.neighbours

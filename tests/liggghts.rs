@@ -53,3 +53,62 @@ fn incline_matches_liggghts_mesh() {
         }
     }
 }
+
+/// Case 3, a packing of 3,000 grains settling in the closed cone (D = 12R), and a shortened case 4,
+/// its first 0.6 s of discharge, against the stored LIGGGHTS runs of the same initial grains.
+///
+/// Settling: the kinetic energy at six times, the packing fraction, the cone's normal force in five
+/// height bands and the plate's load. The settling is chaotic once grains collide, so the codes can
+/// only agree as realisations do: σ is the scatter of five of our own realisations (initial
+/// positions shifted by up to 0-4 nm); the 13 rows are asserted jointly, each within t σ√2 with the
+/// Bonferroni-corrected 99 % quantile t = 9.219 (4 dof, `hopper::T99_4DOF_FAMILY13`), plus the
+/// faceting error of LIGGGHTS' STL cone (5e-4 relative, `hopper::FACETING`). Discharge: the rate
+/// over 0.3-0.6 s after the opening within the combined 2σ of the block errors of both codes
+/// (LIGGGHTS' from its stored series of remaining grains).
+#[test]
+fn hopper_settling_and_short_discharge_match_liggghts() {
+    use sablier::validate::hopper;
+    let text = std::fs::read_to_string("reference-data/liggghts/hopper.csv").unwrap();
+    assert!(text.contains("LIGGGHTS-PUBLIC 3.8"), "provenance header names the LIGGGHTS version");
+    let reference = liggghts::read_reference(&text);
+    let full = hopper::hopper_cases().into_iter().find(|c| c.d_over_r == 12.0).unwrap();
+    let short = hopper::HopperCase { discharge: 0.6, ..full.clone() };
+    let ours = hopper::sablier_side(&short, true).unwrap();
+    let rows = hopper::compare_settling(&short, &ours, &reference);
+    assert_eq!(rows.len(), 6 + 1 + 5 + 1, "every settling quantity has a reference value");
+    let joint = |r: &liggghts::Row| {
+        (r.tolerance - hopper::FACETING) * hopper::T99_4DOF_FAMILY13 / hopper::T99_4DOF + hopper::FACETING
+    };
+    for r in &rows {
+        println!(
+            "{} {}: LIGGGHTS {:.4e}, sablier {:.4e}, relative difference {:.2e} (joint tolerance {:.2e})",
+            r.case,
+            r.quantity,
+            r.liggghts,
+            r.sablier,
+            r.difference,
+            joint(r)
+        );
+    }
+    for r in &rows {
+        assert!(
+            r.difference <= joint(r),
+            "{} {}: LIGGGHTS {:e}, sablier {:e} ({:.2e} > {:.2e})",
+            r.case,
+            r.quantity,
+            r.liggghts,
+            r.sablier,
+            r.difference,
+            joint(r)
+        );
+    }
+    let lig =
+        hopper::rate_of_series(&hopper::reference_series_of(&full.name, &reference, "remaining"), 0.3, 0.6).unwrap();
+    let ours_rate = hopper::rate_of_series(&ours[0].remaining, 0.3, 0.6).unwrap();
+    let sigma = (ours_rate.value - lig.value).abs() / (ours_rate.error.powi(2) + lig.error.powi(2)).sqrt();
+    println!(
+        "rate 0.3-0.6 s: LIGGGHTS {:.1} ± {:.1}, sablier {:.1} ± {:.1} grains/s ({sigma:.2} σ)",
+        lig.value, lig.error, ours_rate.value, ours_rate.error
+    );
+    assert!(sigma <= 2.0, "discharge rates differ by {sigma:.2} σ");
+}

@@ -77,11 +77,13 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
         0 => {
             let mut r: Run<ThesisContact> = bincode::deserialize(payload).map_err(decode)?;
             r.world.restore_scratch();
+            r.world.keep_pair_forces = r.scene.output.grain_contacts;
             AnyRun::Thesis(Box::new(r))
         }
         1 => {
             let mut r: Run<LiggghtsHertzHistory> = bincode::deserialize(payload).map_err(decode)?;
             r.world.restore_scratch();
+            r.world.keep_pair_forces = r.scene.output.grain_contacts;
             AnyRun::Liggghts(Box::new(r))
         }
         t => return Err(bad(format!("unknown contact law tag {t}"))),

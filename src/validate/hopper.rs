@@ -55,6 +55,12 @@ pub const REALISATIONS: usize = 5;
 /// The two-sided 99 % quantile of Student's t with `REALISATIONS − 1` = 4 degrees of freedom: the
 /// scatter of 5 realisations is itself uncertain, so 3σ would be a 90 % bound.
 pub const T99_4DOF: f64 = 4.604;
+
+/// The same quantile with a Bonferroni correction for the 13 settling rows of a case tested
+/// jointly (two-sided α = 0.01/13 per row): t = 9.219 with 4 degrees of freedom. A test that asserts
+/// every row of a case at once uses this bound; the table's per-row verdicts use [`T99_4DOF`]
+/// (so about 1 row in 100 is expected outside by chance).
+pub const T99_4DOF_FAMILY13: f64 = 9.219;
 /// Discharge time after the opening excluded from the rate and the profiles (s).
 pub const TRANSIENT: f64 = 0.3;
 
@@ -73,18 +79,18 @@ pub struct HopperCase {
     pub discharge: f64,
 }
 
-/// The hopper cases of the issue: Θ = 60°, D = 8R, 12R, 16R, 3,000 grains, 0.5 s of settling and
-/// 1.5 s of discharge (1.2 s steady); 0.9 s for D = 16R, which empties the hopper in 1.35 s (a
-/// quarter of the grains is left at 0.9 s, and the rate is still constant there).
+/// The hopper cases of the issue: Θ = 60°, D = 8R and 12R with 3,000 grains, D = 16R with 6,000
+/// (3,000 empty that hopper in 1.35 s, and the last part of a shorter window is not stationary);
+/// 0.5 s of settling and 1.5 s of discharge (1.2 s steady) each.
 pub fn hopper_cases() -> Vec<HopperCase> {
-    [(8.0, 1.5), (12.0, 1.5), (16.0, 0.9)]
+    [(8.0, 3000), (12.0, 3000), (16.0, 6000)]
         .iter()
-        .map(|&(d, discharge)| HopperCase {
+        .map(|&(d, grains)| HopperCase {
             name: format!("hopper_d{d}r"),
             d_over_r: d,
-            grains: 3000,
+            grains,
             settle: 0.5,
-            discharge,
+            discharge: 1.5,
         })
         .collect()
 }
