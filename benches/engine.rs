@@ -75,7 +75,7 @@ fn one_step(c: &mut Criterion) {
                 p.clone(),
                 walls.clone(),
                 ThesisContact::THESIS,
-                Vec3::new(0.0, 0.0, -10.0),
+                Vec3::zeros(), // no gravity: the packing stays as it is over the many steps criterion takes
                 1e-6,
                 integrator,
                 1e-3,

@@ -287,6 +287,9 @@ pub fn accuracy() -> Result<Vec<AccuracyPoint>, Error> {
             let own_limit = scene.advice()?.limit;
             for e in 0..11 {
                 let dt = own_limit / f64::from(1u32 << e);
+                if k == 0 && e == 10 {
+                    continue; // Gear-5 at limit/1024 is the reference itself
+                }
                 let Ok(c) = collide(&scene, dt, speed) else { continue };
                 points.push(AccuracyPoint {
                     model,

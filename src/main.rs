@@ -659,7 +659,7 @@ fn bench_accuracy() -> Result<i32, Error> {
             &dir.join("work_precision"),
             "work-precision: head-on collision",
             "log10 wall s per simulated s (2,000 grains)",
-            "log10 max(restitution, duration) relative error",
+            "log10 max(restitution error, duration relative error)",
             &series,
         )
         .map_err(|e| Error::Io { path: dir.display().to_string(), source: std::io::Error::other(e) })?;
