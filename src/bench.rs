@@ -355,9 +355,12 @@ pub struct PeerThroughput {
     pub version: String,
 }
 
-/// Throughput of LIGGGHTS and of sablier on the same packed box of `grains` (same law, grains,
-/// walls, time step 1e-5 s, velocity Verlet), one thread each, `steps` steps. Needs `liggghts`.
-pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -> Result<PeerThroughput, Error> {
+/// The packed box of the peer throughput cases in `workdir` (created): its grains, walls and the
+/// position of its upper walls (m), with the data file `data.case` written for LIGGGHTS or LAMMPS.
+fn peer_box(
+    grains: usize,
+    workdir: &std::path::Path,
+) -> Result<(crate::Particles, Vec<crate::walls::Wall>, f64), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
     std::fs::create_dir_all(workdir).map_err(io)?;
     let (p, walls) = packed_box(grains, 1);
@@ -365,12 +368,18 @@ pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path)
         crate::walls::WallShape::Plane { point, .. } => point.x,
         _ => unreachable!("packed_box's fourth wall is the plane x = top"),
     };
+    let data = crate::validate::hopper::hopper_data("bench", &p, 8000.0, Vec3::repeat(-0.01), Vec3::repeat(top + 0.01));
+    std::fs::write(workdir.join("data.case"), data).map_err(io)?;
+    Ok((p, walls, top))
+}
+
+/// Throughput of LIGGGHTS and of sablier on the same packed box of `grains` (same law, grains,
+/// walls, time step 1e-5 s, velocity Verlet), one thread each, `steps` steps. Needs `liggghts`.
+pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -> Result<PeerThroughput, Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    let (p, walls, top) = peer_box(grains, workdir)?;
     let dt = 1e-5;
     let skin = 1e-3;
-    let lo = Vec3::repeat(-0.01);
-    let hi = Vec3::repeat(top + 0.01);
-    std::fs::write(workdir.join("data.case"), crate::validate::hopper::hopper_data("bench", &p, 8000.0, lo, hi))
-        .map_err(io)?;
     std::fs::write(workdir.join("in.case"), liggghts_box_input(top, dt, steps, skin)).map_err(io)?;
     let (text, version) = crate::validate::liggghts::invoke_liggghts(workdir)?;
     let loop_line = text.lines().find(|l| l.starts_with("Loop time of")).ok_or_else(|| Error::Io {
@@ -493,14 +502,7 @@ pub fn lammps_box_input(top: f64, dt: f64, steps: u64, skin: f64) -> String {
 /// LAMMPS' grain-steps per second on the packed box (one process), if `lmp` runs; its version line.
 pub fn lammps_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -> Result<(f64, String), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
-    std::fs::create_dir_all(workdir).map_err(io)?;
-    let (p, walls) = packed_box(grains, 1);
-    let top = match walls[3].shape {
-        crate::walls::WallShape::Plane { point, .. } => point.x,
-        _ => unreachable!("packed_box's fourth wall is the plane x = top"),
-    };
-    let data = crate::validate::hopper::hopper_data("bench", &p, 8000.0, Vec3::repeat(-0.01), Vec3::repeat(top + 0.01));
-    std::fs::write(workdir.join("data.case"), data).map_err(io)?;
+    let (_, _, top) = peer_box(grains, workdir)?;
     std::fs::write(workdir.join("in.case"), lammps_box_input(top, 1e-5, steps, 1e-3)).map_err(io)?;
     let out = std::process::Command::new("lmp")
         .args(["-in", "in.case", "-echo", "none", "-log", "log.lammps"])
