@@ -414,7 +414,13 @@ fn validate_family(
                 "# LIGGGHTS results ({family}) for sablier's harness (src/validate/liggghts.rs)\n# {version}\n"
             );
             csv.push_str(&format!(
-                "# command: sablier validate liggghts {family} --live --store (inputs: validation/scratch/{family}/*/)\n# date: {}\ncase,quantity,value\n",
+                "# command: sablier validate liggghts {family} --live --store ({})\n# date: {}\ncase,quantity,value\n",
+                if family == "hopper" {
+                    "decks: reference-data/liggghts/hopper/*.in; data and STL regenerated in validation/scratch/hopper/*/"
+                        .to_string()
+                } else {
+                    format!("inputs: validation/scratch/{family}/*/")
+                },
                 chrono_free_date()
             ));
             for (c, q, x) in &fresh {
@@ -424,6 +430,19 @@ fn validate_family(
                 .map_err(|e| Error::Io { path: "reference-data/liggghts".into(), source: e })?;
             sablier::io::write_atomic(&reference_path, csv.as_bytes())?;
             println!("LIGGGHTS results stored in {}", reference_path.display());
+            if family == "hopper" {
+                // The decks are small and name every setting; the data files and the STL cone are
+                // regenerated deterministically by the command.
+                let decks = Path::new("reference-data/liggghts/hopper");
+                std::fs::create_dir_all(decks)
+                    .map_err(|e| Error::Io { path: decks.display().to_string(), source: e })?;
+                for c in sablier::validate::hopper::hopper_cases() {
+                    let from = Path::new("validation/scratch/hopper").join(&c.name).join("in.case");
+                    let to = decks.join(format!("{}.in", c.name));
+                    std::fs::copy(&from, &to).map_err(|e| Error::Io { path: from.display().to_string(), source: e })?;
+                }
+                println!("LIGGGHTS decks stored in {}", decks.display());
+            }
         }
         fresh
     } else {
