@@ -128,6 +128,14 @@ fn packing_world<L: ContactLaw>(law: L, dt: f64, seed: u64) -> World<L> {
     World::new(p, Vec::new(), law, Vec3::zeros(), dt, GEAR, 1e-3).unwrap()
 }
 
+/// The largest distance (m) between a grain of `b` and the grain of `a` with the same id, `a`
+/// keeping its grains in id order (index = id).
+fn largest_difference_by_id<L: ContactLaw>(a: &World<L>, b: &World<L>) -> f64 {
+    (0..b.particles.len())
+        .map(|k| (b.particles.position[k] - a.particles.position[b.particles.id[k] as usize]).norm())
+        .fold(0.0, f64::max)
+}
+
 /// Total momentum is conserved without gravity and walls: the Gear corrector is linear in the
 /// forces, which sum to zero pair by pair, so only rounding remains (1e-12 of Σ m|v|).
 #[test]
@@ -242,11 +250,7 @@ fn reordering_grains_does_not_change_the_physics() {
     }
     assert!(a.contact_count() > 0, "the test must exercise contacts");
     let travel = a.particles.position.iter().zip(&start).map(|(x, s)| (x - s).norm()).fold(0.0, f64::max);
-    let mut worst: f64 = 0.0;
-    for k in 0..b.particles.len() {
-        let id = b.particles.id[k] as usize;
-        worst = worst.max((b.particles.position[k] - a.particles.position[id]).norm());
-    }
+    let worst = largest_difference_by_id(&a, &b);
     println!("reordered vs plain: largest position difference {worst:.3e} m of {travel:.3e} m travelled");
     assert!(worst < 1e-9 * travel, "{worst} vs {travel}");
 }
@@ -277,11 +281,7 @@ fn reordering_grains_does_not_change_the_physics_with_walls() {
     }
     let wall_contacts = a.wall_contacts().len();
     assert!(a.contact_count() > 0 && wall_contacts > 0, "the test must exercise pair and wall contacts");
-    let mut worst: f64 = 0.0;
-    for k in 0..b.particles.len() {
-        let id = b.particles.id[k] as usize;
-        worst = worst.max((b.particles.position[k] - a.particles.position[id]).norm());
-    }
+    let worst = largest_difference_by_id(&a, &b);
     println!("with walls: largest position difference {worst:.3e} m ({wall_contacts} wall contacts)");
     assert!(worst < 1e-12, "{worst}");
 }
@@ -317,11 +317,7 @@ fn removing_grains_keeps_the_history_of_the_others() {
     assert_eq!(b.particles.len(), 64);
     assert!(a.contact_count() > 0, "the test must exercise contacts");
     let travel = a.particles.position.iter().zip(&start).map(|(x, s)| (x - s).norm()).fold(0.0, f64::max);
-    let mut worst: f64 = 0.0;
-    for k in 0..b.particles.len() {
-        let id = b.particles.id[k] as usize;
-        worst = worst.max((b.particles.position[k] - a.particles.position[id]).norm());
-    }
+    let worst = largest_difference_by_id(&a, &b);
     println!("after removal: largest position difference {worst:.3e} m of {travel:.3e} m travelled");
     assert!(worst < 1e-9 * travel, "{worst} vs {travel}");
 }
