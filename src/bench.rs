@@ -528,3 +528,55 @@ pub fn lammps_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -
         })?;
     Ok((grains as f64 * steps as f64 / loop_time, version))
 }
+
+/// What a long torque-free run of a rigid body keeps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LongRun {
+    /// Steps.
+    pub steps: u64,
+    /// Relative change of the kinetic energy.
+    pub energy_drift: f64,
+    /// Relative change of the world-frame angular momentum.
+    pub momentum_drift: f64,
+    /// Largest | |q| − 1 | seen.
+    pub norm_error: f64,
+}
+
+/// `steps` steps of Gear-5 (dt = 1e-4 s) of the asymmetric L-shaped three-sphere clump of the
+/// analytic tests, torque-free, spun near its intermediate axis at 10 rad/s (it flips every 3.2 s):
+/// drift of energy and angular momentum, and the quaternion norm (renormalised each step).
+pub fn long_rigid_body(steps: u64) -> Result<LongRun, Error> {
+    use crate::integrate::{GearCoefficients, gear5};
+    let r = 5e-3;
+    let t = crate::clump::ClumpTemplate::new(
+        vec![Vec3::zeros(), Vec3::new(2.0 * r, 0.0, 0.0), Vec3::new(0.0, 3.0 * r, 0.0)],
+        vec![r, 0.8 * r, 0.6 * r],
+    )?;
+    let b = t.rigid_body(8000.0)?;
+    let mut p = crate::Particles::new(true);
+    p.push_body(
+        Vec3::zeros(),
+        Vec3::zeros(),
+        Vec3::new(0.02, 10.0, 0.05),
+        2.0 * r,
+        b.mass,
+        b.principal_moments,
+        crate::Quat::identity(),
+    );
+    gear5::initialise_accelerations(&mut p, Vec3::zeros());
+    let c = GearCoefficients::VELOCITY_DEPENDENT;
+    let (l0, e0) = (p.spin_angular_momentum(0), p.kinetic_energy());
+    let mut norm_error: f64 = 0.0;
+    for _ in 0..steps {
+        gear5::predict(&mut p, 1e-4);
+        gear5::correct(&mut p, &c, Vec3::zeros(), 1e-4);
+        let q = p.orientation.as_ref().map_or(1.0, |o| o.q[0].norm());
+        norm_error = norm_error.max((q - 1.0).abs());
+    }
+    Ok(LongRun {
+        steps,
+        energy_drift: (p.kinetic_energy() - e0).abs() / e0,
+        momentum_drift: (p.spin_angular_momentum(0) - l0).norm() / l0.norm(),
+        norm_error,
+    })
+}

@@ -615,6 +615,12 @@ fn bench_stability() -> Result<i32, Error> {
             r.fails_at.map_or("> 5".into(), |v| format!("{:.2}", v / r.predicted_at_speed))
         );
     }
+    let l = sablier::bench::long_rigid_body(10_000_000)?;
+    println!(
+        "\nlong run: torque-free asymmetric clump (L-shaped, 3 spheres), Gear-5, dt = 1e-4 s, {} steps (1000 s, ~300 flips):\n\
+         | ΔE/E | ΔL/L (world frame) | max ||q| − 1| |\n|---|---|---|\n| {:.1e} | {:.1e} | {:.1e} |",
+        l.steps, l.energy_drift, l.momentum_drift, l.norm_error
+    );
     Ok(0)
 }
 
