@@ -504,15 +504,7 @@ pub fn lammps_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
     let (_, _, top) = peer_box(grains, workdir)?;
     std::fs::write(workdir.join("in.case"), lammps_box_input(top, 1e-5, steps, 1e-3)).map_err(io)?;
-    let out = std::process::Command::new("lmp")
-        .args(["-in", "in.case", "-echo", "none", "-log", "log.lammps"])
-        .current_dir(workdir)
-        .output()
-        .map_err(|e| Error::Io {
-            path: "lmp".into(),
-            source: std::io::Error::new(e.kind(), format!("{e} (apt-get install -y lammps)")),
-        })?;
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let text = crate::validate::liggghts::invoke_peer("lmp", "log.lammps", "apt-get install -y lammps", workdir)?;
     let version =
         text.lines().find(|l| l.starts_with("LAMMPS (")).unwrap_or("LAMMPS (version not printed)").trim().to_string();
     let loop_time: f64 = text

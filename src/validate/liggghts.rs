@@ -232,18 +232,25 @@ pub fn duration_from_gaps(gaps: &[f64], dt: f64) -> f64 {
     }
 }
 
-/// Run `liggghts -in in.case` in `workdir` (the inputs already written); its standard output and
-/// the version line it printed.
-pub(crate) fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error> {
-    let out = std::process::Command::new("liggghts")
-        .args(["-in", "in.case", "-echo", "none", "-log", "log.liggghts"])
+/// Run `program -in in.case -echo none -log LOG` in `workdir` (the inputs already written), for
+/// LIGGGHTS or LAMMPS (their command lines agree); its standard output. `install` says how to get
+/// the program when it is missing.
+pub(crate) fn invoke_peer(program: &str, log: &str, install: &str, workdir: &Path) -> Result<String, Error> {
+    let out = std::process::Command::new(program)
+        .args(["-in", "in.case", "-echo", "none", "-log", log])
         .current_dir(workdir)
         .output()
         .map_err(|e| Error::Io {
-            path: "liggghts".into(),
-            source: std::io::Error::new(e.kind(), format!("{e} (install LIGGGHTS 3.8: apt-get install -y liggghts)")),
+            path: program.into(),
+            source: std::io::Error::new(e.kind(), format!("{e} ({install})")),
         })?;
-    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// Run `liggghts -in in.case` in `workdir` (the inputs already written); its standard output and
+/// the version line it printed.
+pub(crate) fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error> {
+    let text = invoke_peer("liggghts", "log.liggghts", "install LIGGGHTS 3.8: apt-get install -y liggghts", workdir)?;
     let version =
         text.lines().find(|l| l.contains("LIGGGHTS")).unwrap_or("LIGGGHTS (version not printed)").trim().to_string();
     Ok((text, version))
