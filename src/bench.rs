@@ -9,7 +9,8 @@ use crate::testing::{head_on, packed_box};
 use crate::{Error, Vec3, World};
 use std::time::Instant;
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
+/// A thread pool of `threads` threads.
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -204,20 +204,11 @@ pub fn run_sablier_hopper(c: &HopperCase) -> Result<HopperRecord, Error> {
     let law = liggghts_law(&scene);
     let container = scene.container();
     let plane = container.z_orifice - scene.reinsert_below();
-    let run = Run::new(scene.clone(), law, dt)?;
-    let mut world: World<LiggghtsHertzHistory> = run.world;
+    let mut world: World<LiggghtsHertzHistory> = Run::new(scene.clone(), law, dt)?.world;
     let every = steps(FRAME, dt);
-    let mut rec = HopperRecord::default();
     let start = std::time::Instant::now();
-    let mut grain_steps = 0.0;
-    for k in 1..=steps(c.settle, dt) {
-        world.step()?;
-        grain_steps += world.particles.len() as f64;
-        if k % every == 0 {
-            rec.settling.push(Frame::of(&world.particles, world.time));
-        }
-    }
-    rec.load = sablier_load(&world);
+    let mut rec = settle(&mut world, c, dt)?;
+    let mut grain_steps = steps(c.settle, dt) as f64 * world.particles.len() as f64;
     world.set_wall_enabled("plate", false)?;
     for k in 1..=steps(c.discharge, dt) {
         world.step()?;
@@ -234,6 +225,21 @@ pub fn run_sablier_hopper(c: &HopperCase) -> Result<HopperRecord, Error> {
     }
     rec.loop_time = start.elapsed().as_secs_f64();
     rec.grain_steps = grain_steps;
+    Ok(rec)
+}
+
+/// The settling phase of a case (the orifice closed): a frame every [`FRAME`], and the wall loads at
+/// its end.
+fn settle(world: &mut World<LiggghtsHertzHistory>, c: &HopperCase, dt: f64) -> Result<HopperRecord, Error> {
+    let every = steps(FRAME, dt);
+    let mut rec = HopperRecord::default();
+    for k in 1..=steps(c.settle, dt) {
+        world.step()?;
+        if k % every == 0 {
+            rec.settling.push(Frame::of(&world.particles, world.time));
+        }
+    }
+    rec.load = sablier_load(world);
     Ok(rec)
 }
 
@@ -534,14 +540,6 @@ pub struct HopperQuantities {
 /// Settling times (s) at which the kinetic energy is compared.
 pub const KE_TIMES: [f64; 6] = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5];
 
-/// Rate (grains/s) and its block error from the counts above `plane` in the frames with time in
-/// `[t0, t1]` (s); see [`rate_of_series`].
-pub fn rate(frames: &[Frame], plane: f64, t0: f64, t1: f64) -> Option<Estimate> {
-    let series: Vec<(f64, f64)> =
-        frames.iter().map(|f| (f.time, f.position.iter().filter(|x| x.z > plane).count() as f64)).collect();
-    rate_of_series(&series, t0, t1)
-}
-
 /// Rate (grains/s) from a series (time (s), grains remaining) over `[t0, t1]` (s): the mean slope,
 /// with the standard error of the slopes of 6 equal consecutive blocks (block averaging; the blocks
 /// of 0.05-0.2 s are longer than the correlation time of the outflow, a few grain passages).
@@ -630,7 +628,7 @@ pub fn quantities(c: &HopperCase, rec: &HopperRecord) -> Result<HopperQuantities
         .iter()
         .map(|f| (f.time - t_open, f.position.iter().filter(|x| x.z > plane).count() as f64))
         .collect();
-    q.rate = rate(&rec.discharge, plane, t_open + TRANSIENT, t_open + c.discharge);
+    q.rate = rate_of_series(&q.remaining, TRANSIENT, c.discharge);
     let rho_top = k.z_cone_top;
     let steady: Vec<&Frame> = rec.discharge.iter().filter(|f| f.time >= t_open + TRANSIENT - 1e-9).collect();
     let profiles_of = |frames: &[&Frame]| {
@@ -753,7 +751,8 @@ pub fn reference_rows(c: &HopperCase, q: &HopperQuantities) -> Vec<(String, Stri
 pub fn run_sablier_settling_realisation(c: &HopperCase, shift: f64) -> Result<HopperRecord, Error> {
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
-    let mut world = Run::new(scene, liggghts_law_of(c)?, dt)?.world;
+    let law = liggghts_law(&scene);
+    let mut world = Run::new(scene, law, dt)?.world;
     if shift != 0.0 {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(shift.to_bits());
@@ -761,20 +760,7 @@ pub fn run_sablier_settling_realisation(c: &HopperCase, shift: f64) -> Result<Ho
             *x += Vec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)) * shift;
         }
     }
-    let every = steps(FRAME, dt);
-    let mut rec = HopperRecord::default();
-    for k in 1..=steps(c.settle, dt) {
-        world.step()?;
-        if k % every == 0 {
-            rec.settling.push(Frame::of(&world.particles, world.time));
-        }
-    }
-    rec.load = sablier_load(&world);
-    Ok(rec)
-}
-
-fn liggghts_law_of(c: &HopperCase) -> Result<LiggghtsHertzHistory, Error> {
-    Ok(liggghts_law(&scene(c)?))
+    settle(&mut world, c, dt)
 }
 
 /// The settling quantities by name (case 3).
@@ -937,11 +923,7 @@ pub fn compare_run_time(
 /// Our side of a case for the comparison: the main run and the shifted settling realisations, on
 /// one thread (as LIGGGHTS runs); the main run's quantities first.
 pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQuantities>, Error> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .map_err(|e| Error::invalid("threads", 1, &format!("a thread pool ({e})")))?;
-    pool.install(|| {
+    crate::bench::pool(1)?.install(|| {
         let main = if with_discharge { run_sablier_hopper(c)? } else { run_sablier_settling_realisation(c, 0.0)? };
         let mut out = vec![quantities(c, &main)?];
         for k in 1..REALISATIONS {
@@ -950,10 +932,6 @@ pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQu
         }
         Ok(out)
     })
-}
-
-fn reference_series(c: &HopperCase, reference: &[(String, String, f64)], prefix: &str) -> Vec<(f64, f64)> {
-    reference_series_of(&c.name, reference, prefix)
 }
 
 /// Overlay plots of a case in `dir`: kinetic energy of the settling, grains remaining during the
@@ -980,7 +958,7 @@ pub fn plots(
     };
     let log = |v: &[(f64, f64)]| v.iter().map(|&(t, e)| (t, e.log10())).collect::<Vec<_>>();
     let mut files = Vec::new();
-    let lig_ke = reference_series(c, reference, "ke_series");
+    let lig_ke = reference_series_of(&c.name, reference, "ke_series");
     files.extend(
         xy(
             &dir.join(format!("{}_settling_energy", c.name)),
@@ -991,7 +969,7 @@ pub fn plots(
         )
         .map_err(err)?,
     );
-    let lig_n = reference_series(c, reference, "remaining");
+    let lig_n = reference_series_of(&c.name, reference, "remaining");
     files.extend(
         xy(
             &dir.join(format!("{}_remaining", c.name)),
@@ -1002,7 +980,7 @@ pub fn plots(
         )
         .map_err(err)?,
     );
-    let lig = |n: &str| reference_series(c, reference, n);
+    let lig = |n: &str| reference_series_of(&c.name, reference, n);
     let (lvc, lvce, lvw, lvwe) = (lig("v_c"), lig("v_c_err"), lig("v_w"), lig("v_w_err"));
     let ours_pts = |f: fn(&ProfilePoint) -> (f64, f64)| -> (Vec<(f64, f64)>, Vec<f64>) {
         ours.profile.iter().filter(|p| p.n_c > 0 && p.n_w > 0).map(|p| ((p.rho, f(p).0), f(p).1)).unzip()
