@@ -12,11 +12,21 @@
 //! `R_min / GRID_PER_RADIUS` over its bounding box, midpoint rule (the volume error is 1.8e-4
 //! relative for the overlapping dimer of the tests).
 //!
-//! The dynamics of clumps (members' contacts summed into the body's force and torque) build on this;
-//! see the clump issue.
+//! **Dynamics** ([`Clumps`]): each clump is one body of [`crate::Particles`] (centre of mass, mass,
+//! principal moments, orientation quaternion), integrated like any grain by the Gear-5 rotation
+//! scheme of thesis eq. 4.8-4.12. Its members are contact spheres held in [`Clumps::spheres`]: before
+//! every force evaluation they are placed from their body's pose, `x_k = X + R(q) d_k`, with the
+//! rigid-body velocity `v_k = V + ω × (x_k − X)` and the body's `ω`; the neighbour list, the contact
+//! law and the wall tests then run on the members exactly as on spheres, except that two members
+//! of one body are never a candidate pair. The members' forces and torques are summed into their
+//! body, `F = Σ f_k`, `T = Σ [(x_k − X) × f_k + t_k]`, in member order (deterministic). The mass
+//! in a member's contacts (the `m*` of the LIGGGHTS damping) is its body's mass, as LIGGGHTS'
+//! `fix multisphere` does.
 
-use crate::{Error, Vec3};
+use crate::{Error, Particles, Quat, Vec3};
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, UnitQuaternion};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Grid cells per smallest member radius for the union integration of overlapping members.
 pub const GRID_PER_RADIUS: f64 = 60.0;
@@ -44,8 +54,31 @@ pub struct RigidBody {
     pub axes: UnitQuaternion<f64>,
     /// Member centres in the body frame, relative to the centre of mass (m).
     pub members: Vec<Vec3>,
+    /// Member radii (m).
+    pub radii: Vec<f64>,
     /// Whether some members overlap (the union was integrated numerically).
     pub overlapping: bool,
+}
+
+impl RigidBody {
+    /// Radius of the smallest sphere about the centre of mass that holds every member (m).
+    pub fn bounding_radius(&self) -> f64 {
+        self.members.iter().zip(&self.radii).map(|(c, r)| c.norm() + r).fold(0.0, f64::max)
+    }
+
+    /// This body scaled by `s` in size at the same density: lengths × s, mass × s³, moments × s⁵
+    /// (the size dispersion of thesis 4.3 applied to a whole clump).
+    pub fn scaled(&self, s: f64) -> Self {
+        Self {
+            mass: self.mass * s.powi(3),
+            centre_of_mass: self.centre_of_mass * s,
+            principal_moments: self.principal_moments * s.powi(5),
+            axes: self.axes,
+            members: self.members.iter().map(|m| m * s).collect(),
+            radii: self.radii.iter().map(|r| r * s).collect(),
+            overlapping: self.overlapping,
+        }
+    }
 }
 
 impl ClumpTemplate {
@@ -162,8 +195,172 @@ impl ClumpTemplate {
             principal_moments: moments,
             axes: UnitQuaternion::from_rotation_matrix(&rotation),
             members,
+            radii: self.radii.clone(),
             overlapping: self.has_overlaps(),
         })
+    }
+}
+
+/// The member spheres of every clump of a world: the contact layer between clump bodies and the
+/// sphere contact machinery. Members of body `b` are `start[b]..start[b + 1]`, in template order.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Clumps {
+    /// First member of each body, and one past the last (length bodies + 1).
+    pub start: Vec<u32>,
+    /// Member centre relative to its body's centre of mass, body frame (m).
+    pub offset: Vec<Vec3>,
+    /// Stable id of each member's body (the body's grain id).
+    pub body_id: Vec<u32>,
+    /// The members as contact spheres: position (m), velocity (m/s), angular velocity (rad/s),
+    /// radius (m), mass (kg, the body's), a stable member id; force (N) and torque (N m) scratch.
+    pub spheres: Particles,
+}
+
+impl Clumps {
+    /// No members yet.
+    pub fn new() -> Self {
+        Self { start: vec![0], ..Default::default() }
+    }
+
+    /// Number of bodies.
+    pub fn bodies(&self) -> usize {
+        self.start.len() - 1
+    }
+
+    /// Append the members of the next body (its grain id `body_id`, mass `mass` kg): body-frame
+    /// offsets from its centre of mass (m) and radii (m). Call in body order, once per body.
+    pub fn push(&mut self, body_id: u32, mass: f64, offsets: &[Vec3], radii: &[f64]) {
+        for (d, &r) in offsets.iter().zip(radii) {
+            let k = self.spheres.push_body(
+                Vec3::zeros(),
+                Vec3::zeros(),
+                Vec3::zeros(),
+                r,
+                mass,
+                Vec3::zeros(),
+                Quat::identity(),
+            );
+            debug_assert_eq!(k, self.offset.len());
+            self.offset.push(*d);
+            self.body_id.push(body_id);
+        }
+        self.start.push(self.offset.len() as u32);
+    }
+
+    /// Add the clump `body` as a new grain of `p` (created with orientation tracking) and its
+    /// members: centre of mass at `centre` (m), velocity (m/s), angular velocity `omega` (rad/s,
+    /// world frame), and `template_to_world`, the rotation of the template frame into the world
+    /// (the body frame is the template's principal axes). The grain's radius is the bounding
+    /// radius (m), which the fill and the reinsertion use. Returns the grain index.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        p: &mut Particles,
+        body: &RigidBody,
+        centre: Vec3,
+        velocity: Vec3,
+        omega: Vec3,
+        template_to_world: UnitQuaternion<f64>,
+    ) -> usize {
+        let q = template_to_world * body.axes;
+        let g = p.push_body(
+            centre,
+            velocity,
+            omega,
+            body.bounding_radius(),
+            body.mass,
+            body.principal_moments,
+            *q.quaternion(),
+        );
+        self.push(p.id[g], body.mass, &body.members, &body.radii);
+        g
+    }
+
+    /// Body index of member `k`.
+    pub fn body_of(&self, k: usize) -> usize {
+        self.start.partition_point(|&s| s as usize <= k) - 1
+    }
+
+    /// Place every member from its body's pose and give it the rigid-body velocity.
+    pub fn update(&mut self, bodies: &Particles) {
+        let q = &bodies.orientation.as_ref().expect("clumps track orientation").q;
+        let Particles { position, velocity, omega, mass, .. } = &mut self.spheres;
+        let (start, offset) = (&self.start, &self.offset);
+        position
+            .par_iter_mut()
+            .zip(velocity.par_iter_mut())
+            .zip(omega.par_iter_mut())
+            .zip(mass.par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(k, (((x, v), w), m))| {
+                let b = start.partition_point(|&s| s as usize <= k) - 1;
+                let arm = UnitQuaternion::new_unchecked(q[b]).transform_vector(&offset[k]);
+                *x = bodies.position[b] + arm;
+                *v = bodies.velocity[b] + bodies.omega[b].cross(&arm);
+                *w = bodies.omega[b];
+                *m = bodies.mass[b];
+            });
+    }
+
+    /// Sum the members' forces (N) and torques (N m) into their bodies' `force` and `torque`, in
+    /// member order. Uses the member positions of the last [`Clumps::update`].
+    pub fn reduce(&self, bodies: &mut Particles) {
+        let s = &self.spheres;
+        let start = &self.start;
+        let Particles { position, force, torque, .. } = bodies;
+        force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(position.par_iter())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(b, ((f, t), x))| {
+                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                for k in start[b] as usize..start[b + 1] as usize {
+                    fs += s.force[k];
+                    ts += (s.position[k] - x).cross(&s.force[k]) + s.torque[k];
+                }
+                *f = fs;
+                *t = ts;
+            });
+    }
+
+    /// The member flags of the bodies flagged in `remove_bodies`, and the new `start` once they are
+    /// gone (the caller removes the member spheres through the neighbour list, keeping history).
+    pub fn removal(&self, remove_bodies: &[bool]) -> (Vec<bool>, Vec<u32>) {
+        let mut flags = vec![false; self.offset.len()];
+        let mut start = vec![0u32];
+        for (b, &gone) in remove_bodies.iter().enumerate() {
+            let members = self.start[b] as usize..self.start[b + 1] as usize;
+            if gone {
+                flags[members].iter_mut().for_each(|f| *f = true);
+            } else {
+                start.push(start.last().expect("non-empty") + members.len() as u32);
+            }
+        }
+        (flags, start)
+    }
+
+    /// Apply a removal computed by [`Clumps::removal`] to the offsets and body ids (the spheres are
+    /// removed by the neighbour list).
+    pub fn finish_removal(&mut self, flags: &[bool], start: Vec<u32>) {
+        let mut k = 0;
+        self.offset.retain(|_| {
+            k += 1;
+            !flags[k - 1]
+        });
+        let mut k = 0;
+        self.body_id.retain(|_| {
+            k += 1;
+            !flags[k - 1]
+        });
+        self.start = start;
+    }
+
+    /// Members of body `b` (indices into [`Clumps::spheres`]).
+    pub fn members_of(&self, b: usize) -> std::ops::Range<usize> {
+        self.start[b] as usize..self.start[b + 1] as usize
     }
 }
 

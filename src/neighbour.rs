@@ -42,6 +42,10 @@ pub struct NeighbourList {
     pub builds: u64,
     /// Set when something outside the grains changed (a wall switched): forces a rebuild.
     pub stale: bool,
+    /// When not empty, a group number per grain: two grains of one group are never a candidate
+    /// pair (the members of one clump, whose group is the clump's id). Removal and reordering
+    /// keep it aligned with the grains.
+    pub group: Vec<u32>,
 }
 
 /// Contact history taken from the slots before a rebuild, keyed by grain ids.
@@ -130,6 +134,13 @@ impl NeighbourList {
     pub fn rebuild_removing(&mut self, particles: &mut Particles, walls: &[Wall], remove: &[bool]) {
         let carry = self.carry(particles);
         particles.remove(remove);
+        if !self.group.is_empty() {
+            let mut k = 0;
+            self.group.retain(|_| {
+                k += 1;
+                !remove[k - 1]
+            });
+        }
         self.build(particles, walls, carry);
     }
 
@@ -137,6 +148,9 @@ impl NeighbourList {
     pub fn rebuild_reordered(&mut self, particles: &mut Particles, walls: &[Wall], order: &[usize]) {
         let carry = self.carry(particles);
         particles.permute(order);
+        if !self.group.is_empty() {
+            self.group = order.iter().map(|&i| self.group[i]).collect();
+        }
         self.build(particles, walls, carry);
     }
 
@@ -167,6 +181,10 @@ impl NeighbourList {
         } = carry;
 
         self.pairs = build_pairs(particles, self.skin);
+        if !self.group.is_empty() {
+            let group = &self.group;
+            self.pairs.retain(|p| group[p[0] as usize] != group[p[1] as usize]);
+        }
         // Old keys are sorted when the grain order is unchanged; sort a permutation to be safe.
         let mut order: Vec<usize> = (0..old_keys.len()).collect();
         order.sort_unstable_by_key(|&k| old_keys[k]);

@@ -282,7 +282,9 @@ impl<L: ContactLaw> Run<L> {
             let counter = self.outflow.as_mut().expect("counter");
             for &k in &placed {
                 counter.forget(p.id[k]);
-                self.world.neighbours.forget_grain(k);
+            }
+            for &k in &placed {
+                self.world.forget_grain(k);
             }
             self.reinserted += placed.len() as u64;
         } else {

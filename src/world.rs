@@ -10,6 +10,7 @@
 //!
 //! The world is generic over the contact law `L`, so the law is inlined in the contact loop.
 
+use crate::clump::Clumps;
 use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_kinematics};
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::NeighbourList;
@@ -100,6 +101,9 @@ pub struct World<L: ContactLaw> {
     /// sets it from its scene.
     #[serde(skip)]
     pub keep_pair_forces: bool,
+    /// The member spheres of clump bodies, when the grains are clumps (see [`crate::clump`]): the
+    /// contacts are then between members, and the neighbour list indexes members, not grains.
+    pub clumps: Option<Clumps>,
     initialised: bool,
 }
 
@@ -147,8 +151,35 @@ impl<L: ContactLaw> World<L> {
             wall_out: Vec::new(),
             views: Vec::new(),
             keep_pair_forces: false,
+            clumps: None,
             initialised: false,
         })
+    }
+
+    /// Make the grains clump bodies with the members in `clumps` (one entry per grain, in grain
+    /// order). Needs tracked orientation (the members follow the quaternions) and the Gear-5
+    /// integrator when the principal moments differ; grain sorting is off (members stay grouped).
+    pub fn with_clumps(mut self, clumps: Clumps) -> Result<Self, Error> {
+        if self.particles.orientation.is_none() {
+            return Err(Error::invalid(
+                "clumps",
+                "orientation not tracked",
+                "grains created with orientation tracking",
+            ));
+        }
+        if clumps.bodies() != self.particles.len() {
+            return Err(Error::invalid(
+                "clumps",
+                format!("{} bodies", clumps.bodies()),
+                &format!("one clump per grain ({} grains)", self.particles.len()),
+            ));
+        }
+        self.neighbours.group = clumps.body_id.clone();
+        self.neighbours.stale = true;
+        self.sort_grains = false;
+        self.clumps = Some(clumps);
+        self.initialised = false;
+        Ok(self)
     }
 
     /// Enable or disable the wall called `name` (the orifice plate); the neighbour list is rebuilt.
@@ -244,102 +275,75 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Rebuild the neighbour list if needed, evaluate every contact, and sum forces and torques
-    /// per grain into `particles.force` and `particles.torque`.
+    /// per grain into `particles.force` and `particles.torque`. With clumps the members are placed
+    /// from their bodies first and their forces summed into the bodies after.
     pub fn compute_forces(&mut self) {
-        if self.neighbours.needs_rebuild(&self.particles) {
-            if self.sort_grains {
-                self.neighbours.rebuild_sorted(&mut self.particles, &self.walls);
-            } else {
-                self.neighbours.rebuild(&self.particles, &self.walls);
+        let sort = self.sort_grains && self.clumps.is_none();
+        let spheres = match &mut self.clumps {
+            Some(c) => {
+                c.update(&self.particles);
+                &mut c.spheres
             }
+            None => &mut self.particles,
+        };
+        let mut scratch =
+            Scratch { pair_out: &mut self.pair_out, wall_out: &mut self.wall_out, views: &mut self.views };
+        contact_forces(
+            &self.law,
+            self.dt,
+            spheres,
+            &self.walls,
+            &mut self.neighbours,
+            &mut scratch,
+            sort,
+            self.keep_pair_forces,
+        );
+        if let Some(c) = &self.clumps {
+            c.reduce(&mut self.particles);
         }
-        let law = self.law;
-        let dt = self.dt;
-        let p = &self.particles;
-        let nl = &mut self.neighbours;
-        self.wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
-        self.views.resize(p.len(), GrainView::default());
-        self.views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
-            *g = GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i] };
-        });
-        let views = &self.views;
-        // One thread and no pair forces to keep: add each pair straight into its two grains. The
-        // pairs come in slot order, so every grain receives its contributions in the order of its
-        // incidence list, as the gather below sums them: the same bits.
-        let direct = rayon::current_num_threads() == 1 && !self.keep_pair_forces;
-        if direct {
-            self.pair_out.clear();
-            let force = &mut self.particles.force;
-            let torque = &mut self.particles.torque;
-            force.iter_mut().for_each(|f| *f = Vec3::zeros());
-            torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-            for (pair, hist) in nl.pairs.iter().zip(nl.pair_history.iter_mut()) {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                let o = pair_contact(&law, &views[i], &views[j], hist, dt);
-                force[i] += o.force;
-                torque[i] += o.torque_i;
-                force[j] -= o.force;
-                torque[j] += o.torque_j;
-            }
-        } else {
-            self.pair_out.resize(nl.pairs.len(), SlotOut::default());
-            nl.pairs
-                .par_iter()
-                .zip(nl.pair_history.par_iter_mut())
-                .zip(self.pair_out.par_iter_mut())
-                .with_min_len(1024)
-                .for_each(|((pair, hist), out)| {
-                    *out = pair_contact(&law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
-                });
-        }
-        let p = &self.particles;
-        let walls = &self.walls;
-        nl.wall_pairs
-            .par_iter()
-            .zip(nl.wall_history.par_iter_mut())
-            .zip(self.wall_out.par_iter_mut())
-            .with_min_len(1024)
-            .for_each(|((pair, hist), out)| {
-                *out = wall_contact(&law, p, pair[0] as usize, &walls[pair[1] as usize], hist, dt);
-            });
+    }
 
-        let pair_out = &self.pair_out;
-        let wall_out = &self.wall_out;
-        let nl = &self.neighbours;
-        let Particles { force, torque, .. } = &mut self.particles;
-        if direct {
-            for (pair, o) in nl.wall_pairs.iter().zip(wall_out) {
-                force[pair[0] as usize] += o.force;
-                torque[pair[0] as usize] += o.torque_i;
-            }
-            return;
+    /// The spheres the contacts are between: the grains, or the clump members.
+    pub fn contact_spheres(&self) -> &Particles {
+        match &self.clumps {
+            Some(c) => &c.spheres,
+            None => &self.particles,
         }
-        force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(g, (f, t))| {
-            let mut fsum = Vec3::zeros();
-            let mut tsum = Vec3::zeros();
-            for &code in &nl.incidence[nl.incidence_start[g] as usize..nl.incidence_start[g + 1] as usize] {
-                let o = &pair_out[(code >> 1) as usize];
-                if code & 1 == 0 {
-                    fsum += o.force;
-                    tsum += o.torque_i;
-                } else {
-                    fsum -= o.force;
-                    tsum += o.torque_j;
-                }
-            }
-            for o in &wall_out[nl.wall_start[g] as usize..nl.wall_start[g + 1] as usize] {
-                fsum += o.force;
-                tsum += o.torque_i;
-            }
-            *f = fsum;
-            *t = tsum;
-        });
+    }
+
+    /// Grain id of contact sphere `k` (its body's id for a clump member).
+    fn grain_id_of(&self, k: usize) -> u32 {
+        match &self.clumps {
+            Some(c) => c.body_id[k],
+            None => self.particles.id[k],
+        }
     }
 
     /// Remove the grains flagged in `remove` (one flag per grain, e.g. those that left through the
     /// orifice), keeping the contact history of the others.
     pub fn remove_grains(&mut self, remove: &[bool]) {
-        self.neighbours.rebuild_removing(&mut self.particles, &self.walls, remove);
+        match &mut self.clumps {
+            None => self.neighbours.rebuild_removing(&mut self.particles, &self.walls, remove),
+            Some(c) => {
+                let (flags, start) = c.removal(remove);
+                self.neighbours.rebuild_removing(&mut c.spheres, &self.walls, &flags);
+                c.finish_removal(&flags, start);
+                self.particles.remove(remove);
+            }
+        }
+    }
+
+    /// Forget the contact history of grain index `g` (it was moved, e.g. reinserted): of its
+    /// members, for a clump.
+    pub fn forget_grain(&mut self, g: usize) {
+        match &self.clumps {
+            None => self.neighbours.forget_grain(g),
+            Some(c) => {
+                for k in c.members_of(g) {
+                    self.neighbours.forget_grain(k);
+                }
+            }
+        }
     }
 
     /// Total force (N) that the grains exert on the wall with index `w`, summed over contacts at
@@ -386,17 +390,31 @@ impl<L: ContactLaw> World<L> {
             + b(&self.pair_out)
             + b(&self.wall_out)
             + b(&self.views)
+            + self.clumps.as_ref().map_or(0, |c| {
+                let s = &c.spheres;
+                b(&c.start)
+                    + b(&c.offset)
+                    + b(&c.body_id)
+                    + b(&n.group)
+                    + [&s.position, &s.velocity, &s.omega, &s.force, &s.torque].iter().map(|v| b(v)).sum::<usize>()
+                    + b(&s.radius)
+                    + b(&s.mass)
+                    + b(&s.id)
+            })
     }
 
     /// Re-create the scratch arrays after deserialisation; the next step refills them.
     pub fn restore_scratch(&mut self) {
         self.particles.restore_scratch();
+        if let Some(c) = &mut self.clumps {
+            c.spheres.restore_scratch();
+        }
     }
 
     /// Every grain-wall contact at the last force evaluation: grain id, wall index, contact point
     /// (m) and the force the grain exerts on the wall (N).
     pub fn wall_contacts(&self) -> Vec<ContactRecord> {
-        let p = &self.particles;
+        let p = self.contact_spheres();
         self.neighbours
             .wall_pairs
             .iter()
@@ -406,7 +424,7 @@ impl<L: ContactLaw> World<L> {
                 let (i, w) = (pair[0] as usize, pair[1] as usize);
                 let c = self.walls[w].shape.contact(&p.position[i], p.radius[i])?;
                 Some(ContactRecord {
-                    a: p.id[i],
+                    a: self.grain_id_of(i),
                     b: w as u32,
                     point: p.position[i] + c.normal * (p.radius[i] - 0.5 * c.overlap),
                     force: -o.force,
@@ -420,7 +438,7 @@ impl<L: ContactLaw> World<L> {
     /// evaluation ran on one thread (otherwise the pair forces were added to the grains and not
     /// kept, and this is empty).
     pub fn grain_contacts(&self) -> Vec<ContactRecord> {
-        let p = &self.particles;
+        let p = self.contact_spheres();
         self.neighbours
             .pairs
             .iter()
@@ -432,8 +450,8 @@ impl<L: ContactLaw> World<L> {
                 let dist = d.norm();
                 let overlap = p.radius[i] + p.radius[j] - dist;
                 ContactRecord {
-                    a: p.id[i],
-                    b: p.id[j],
+                    a: self.grain_id_of(i),
+                    b: self.grain_id_of(j),
                     point: p.position[i] + d / dist * (p.radius[i] - 0.5 * overlap),
                     force: o.force,
                 }
@@ -441,9 +459,10 @@ impl<L: ContactLaw> World<L> {
             .collect()
     }
 
-    /// Number of grain-grain pairs in contact at the last force evaluation.
+    /// Number of sphere pairs in contact at the last force evaluation (for clumps, member pairs:
+    /// two clumps may touch at two places).
     pub fn contact_count(&self) -> usize {
-        let p = &self.particles;
+        let p = self.contact_spheres();
         self.neighbours
             .pairs
             .iter()
@@ -525,4 +544,111 @@ fn wall_contact<L: ContactLaw>(
     };
     let cf = law.force(&g, hist, dt);
     SlotOut { force: cf.on_i(&c.normal), torque_i: c.normal.cross(&cf.tangential) * lever, torque_j: zero }
+}
+
+/// The per-slot buffers of a force evaluation.
+struct Scratch<'a> {
+    pair_out: &'a mut Vec<SlotOut>,
+    wall_out: &'a mut Vec<SlotOut>,
+    views: &'a mut Vec<GrainView>,
+}
+
+/// Rebuild the neighbour list of the spheres `p` if needed (sorting them by cell when `sort`),
+/// evaluate every contact, and sum forces and torques per sphere into `p.force` and `p.torque`.
+#[allow(clippy::too_many_arguments)]
+fn contact_forces<L: ContactLaw>(
+    law: &L,
+    dt: f64,
+    p: &mut Particles,
+    walls: &[Wall],
+    nl: &mut NeighbourList,
+    scratch: &mut Scratch,
+    sort: bool,
+    keep_pair_forces: bool,
+) {
+    if nl.needs_rebuild(p) {
+        if sort {
+            nl.rebuild_sorted(p, walls);
+        } else {
+            nl.rebuild(p, walls);
+        }
+    }
+    let Scratch { pair_out, wall_out, views } = scratch;
+    wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
+    views.resize(p.len(), GrainView::default());
+    {
+        let p = &*p;
+        views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
+            *g = GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i] };
+        });
+    }
+    let views = &**views;
+    // One thread and no pair forces to keep: add each pair straight into its two grains. The
+    // pairs come in slot order, so every grain receives its contributions in the order of its
+    // incidence list, as the gather below sums them: the same bits.
+    let direct = rayon::current_num_threads() == 1 && !keep_pair_forces;
+    if direct {
+        pair_out.clear();
+        let Particles { force, torque, .. } = &mut *p;
+        force.iter_mut().for_each(|f| *f = Vec3::zeros());
+        torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+        for (pair, hist) in nl.pairs.iter().zip(nl.pair_history.iter_mut()) {
+            let (i, j) = (pair[0] as usize, pair[1] as usize);
+            let o = pair_contact(law, &views[i], &views[j], hist, dt);
+            force[i] += o.force;
+            torque[i] += o.torque_i;
+            force[j] -= o.force;
+            torque[j] += o.torque_j;
+        }
+    } else {
+        pair_out.resize(nl.pairs.len(), SlotOut::default());
+        nl.pairs
+            .par_iter()
+            .zip(nl.pair_history.par_iter_mut())
+            .zip(pair_out.par_iter_mut())
+            .with_min_len(1024)
+            .for_each(|((pair, hist), out)| {
+                *out = pair_contact(law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
+            });
+    }
+    {
+        let p = &*p;
+        nl.wall_pairs
+            .par_iter()
+            .zip(nl.wall_history.par_iter_mut())
+            .zip(wall_out.par_iter_mut())
+            .with_min_len(1024)
+            .for_each(|((pair, hist), out)| {
+                *out = wall_contact(law, p, pair[0] as usize, &walls[pair[1] as usize], hist, dt);
+            });
+    }
+    let (pair_out, wall_out, nl) = (&**pair_out, &**wall_out, &*nl);
+    let Particles { force, torque, .. } = p;
+    if direct {
+        for (pair, o) in nl.wall_pairs.iter().zip(wall_out) {
+            force[pair[0] as usize] += o.force;
+            torque[pair[0] as usize] += o.torque_i;
+        }
+        return;
+    }
+    force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(g, (f, t))| {
+        let mut fsum = Vec3::zeros();
+        let mut tsum = Vec3::zeros();
+        for &code in &nl.incidence[nl.incidence_start[g] as usize..nl.incidence_start[g + 1] as usize] {
+            let o = &pair_out[(code >> 1) as usize];
+            if code & 1 == 0 {
+                fsum += o.force;
+                tsum += o.torque_i;
+            } else {
+                fsum -= o.force;
+                tsum += o.torque_j;
+            }
+        }
+        for o in &wall_out[nl.wall_start[g] as usize..nl.wall_start[g + 1] as usize] {
+            fsum += o.force;
+            tsum += o.torque_i;
+        }
+        *f = fsum;
+        *t = tsum;
+    });
 }

@@ -16,7 +16,7 @@ use crate::run::Run;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 1 + 8 + 4;
 
 /// A restored run, with its law.
