@@ -364,6 +364,20 @@ impl Clumps {
     }
 }
 
+/// A rotation drawn uniformly over SO(3) (Shoemake, *Graphics Gems III*, 1992: a unit quaternion
+/// from three uniform numbers).
+pub fn random_orientation<G: rand::Rng>(rng: &mut G) -> UnitQuaternion<f64> {
+    let (u1, u2, u3): (f64, f64, f64) = (rng.r#gen(), rng.r#gen(), rng.r#gen());
+    let tau = 2.0 * std::f64::consts::PI;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    UnitQuaternion::new_normalize(Quat::new(
+        b * (tau * u3).cos(),
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -249,11 +249,13 @@ fn check(scene: &Scene) -> Result<i32, Error> {
     }
     let time = scene.fill.settle_max_time + scene.discharge.duration;
     let steps = time / dt;
-    let grain_steps = steps * scene.grains.count as f64;
+    // The cost is per contact sphere: a clump counts its members.
+    let spheres = scene.clump_template().map_or(1, |t| t.radii.len());
+    let grain_steps = steps * (scene.grains.count * spheres) as f64;
     let snaps = if scene.output.snapshot_interval > 0.0 { time / scene.output.snapshot_interval } else { 0.0 };
     println!(
-        "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} grain-steps, about {:.0} s on 2 cores \
-         at {REFERENCE_THROUGHPUT:.1e} grain-steps/s; snapshots about {:.0} MB",
+        "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} sphere-steps, about {:.0} s on 2 cores \
+         at {REFERENCE_THROUGHPUT:.1e} sphere-steps/s; snapshots about {:.0} MB",
         time,
         steps,
         grain_steps,

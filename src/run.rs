@@ -81,6 +81,12 @@ struct Every {
     reinsert: u64,
 }
 
+/// What the fill placed: a sphere of a radius (m), or a clump at its drawn size.
+enum Grain {
+    Sphere(f64),
+    Clump(crate::clump::RigidBody),
+}
+
 fn steps_of(interval: f64, dt: f64) -> u64 {
     if interval <= 0.0 { 0 } else { (interval / dt).round().max(1.0) as u64 }
 }
@@ -123,9 +129,29 @@ impl<L: ContactLaw> Run<L> {
         let container = scene.container();
         let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
         let g = &scene.grains;
-        let radii = uniform_radii(&mut rng, g.count, g.radius, g.radius_tolerance);
-        let sites = fill::positions(&scene, &container, &radii, &mut rng)?;
-        let mut p = Particles::new(false);
+        let clump = match scene.clump_template() {
+            Some(t) => Some(t.rigid_body(g.density)?),
+            None => None,
+        };
+        // Spheres: radii uniform in R (1 ± tol). Clumps: size factors uniform in 1 ± tol, placed
+        // whole with random orientations.
+        let mut p = Particles::new(clump.is_some());
+        let mut clumps = None;
+        let (sites, bodies, orientations) = match &clump {
+            None => {
+                let radii = uniform_radii(&mut rng, g.count, g.radius, g.radius_tolerance);
+                let sites = fill::positions(&scene, &container, &radii, &mut rng)?;
+                (sites, radii.into_iter().map(Grain::Sphere).collect::<Vec<_>>(), Vec::new())
+            }
+            Some(b) => {
+                let bodies: Vec<_> = uniform_radii(&mut rng, g.count, 1.0, g.radius_tolerance)
+                    .into_iter()
+                    .map(|s| b.scaled(s))
+                    .collect();
+                let (sites, q) = fill::clump_positions(&scene, &container, &bodies, &mut rng)?;
+                (sites, bodies.into_iter().map(Grain::Clump).collect(), q)
+            }
+        };
         let v0 = scene.fill.initial_speed;
         for (k, site) in sites.iter().enumerate() {
             use rand::Rng;
@@ -134,7 +160,15 @@ impl<L: ContactLaw> Run<L> {
             } else {
                 Vec3::zeros()
             };
-            p.push_sphere(*site, v, Vec3::zeros(), radii[k], g.density)?;
+            match &bodies[k] {
+                Grain::Clump(body) => {
+                    let c = clumps.get_or_insert_with(crate::clump::Clumps::new);
+                    c.add(&mut p, body, *site, v, Vec3::zeros(), orientations[k]);
+                }
+                Grain::Sphere(radius) => {
+                    p.push_sphere(*site, v, Vec3::zeros(), *radius, g.density)?;
+                }
+            }
         }
         let mut world = World::new(
             p,
@@ -145,9 +179,12 @@ impl<L: ContactLaw> Run<L> {
             scene.integrator(),
             scene.skin(),
         )?;
+        if let Some(c) = clumps {
+            world = world.with_clumps(c)?;
+        }
         // Grains sorted by cell at each rebuild: 1.03-1.05× at 10,000 loosely packed grains
         // (`sablier bench`, docs/performance.md); more where the arrays outgrow the caches.
-        world.sort_grains = scene.integration.sort_grains;
+        world.sort_grains = scene.integration.sort_grains && world.clumps.is_none();
         world.keep_pair_forces = scene.output.grain_contacts;
         let o = &scene.output;
         let every = Every {
@@ -253,7 +290,9 @@ impl<L: ContactLaw> Run<L> {
         let r = self.scene.grains.radius;
         let top = p.position.iter().map(|x| x.z).fold(c.z_orifice, f64::max);
         self.packing_fraction =
-            discharge::packing_fraction(p, c.z_orifice + 4.0 * r, top - 4.0 * r, |z| c.radius_at(z));
+            discharge::packing_fraction(p, self.scene.grains.density, c.z_orifice + 4.0 * r, top - 4.0 * r, |z| {
+                c.radius_at(z)
+            });
         let ids = p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
         self.outflow = Some(OutflowCounter::new(
             c.z_orifice - self.scene.reinsert_below(),

@@ -176,3 +176,76 @@ fn colliding_trimers_conserve_momentum_and_members_never_touch() {
     assert_eq!(w.neighbours.pairs.len(), 0, "no candidate pair inside one clump");
     assert_eq!(w.particles.velocity[0], Vec3::zeros());
 }
+
+/// A small dimer hopper from the scene keys (`grains.shape = "dimer"`): the fill places the
+/// dimers without any member overlap (brute force over members of different clumps), each member
+/// sits at its body-frame offset from its body's centre (rigidity, to 1e-12 m), and a discharge
+/// with reinsertion keeps the clump count while dimers leave and come back; a removal (no
+/// reinsertion) keeps members and bodies aligned.
+#[test]
+fn dimer_hopper_fills_discharges_and_reinserts() {
+    use sablier::run::Run;
+    use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, Shape};
+    let scene = Scene {
+        grains: Grains { count: 120, shape: Shape::Dimer, ..Grains::default() },
+        geometry: Geometry { orifice_diameter: 0.08, ..Geometry::default() },
+        fill: Fill { method: FillMethod::Random, settle_min_time: 0.002, settle_max_time: 0.003, ..Fill::default() },
+        discharge: Discharge {
+            duration: 0.15,
+            reinsert_interval: 0.005,
+            transient: 0.0,
+            rate_bin: 0.005,
+            ..Discharge::default()
+        },
+        output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
+        ..Scene::default()
+    };
+    let dt = scene.time_step().unwrap();
+    let Law::Thesis(law) = scene.law() else { panic!("thesis law expected") };
+    let mut run = Run::new(scene.clone(), law, dt).unwrap();
+    let check_members = |run: &Run<ThesisContact>| {
+        let w = &run.world;
+        let c = w.clumps.as_ref().expect("clumps");
+        assert_eq!(c.bodies(), w.particles.len());
+        assert_eq!(c.spheres.len(), 2 * w.particles.len());
+        let q = &w.particles.orientation.as_ref().unwrap().q;
+        for (b, qb) in q.iter().enumerate() {
+            for k in c.members_of(b) {
+                let arm = UnitQuaternion::new_normalize(*qb).transform_vector(&c.offset[k]);
+                let x = w.particles.position[b] + arm;
+                assert!((c.spheres.position[k] - x).norm() < 1e-12, "member {k} of body {b} is off its place");
+                assert_eq!(c.body_id[k], w.particles.id[b]);
+            }
+        }
+    };
+    run.step().unwrap();
+    {
+        let c = run.world.clumps.as_ref().unwrap();
+        let s = &c.spheres;
+        for i in 0..s.len() {
+            for j in 0..i {
+                if c.body_id[i] != c.body_id[j] {
+                    let d = (s.position[i] - s.position[j]).norm();
+                    assert!(d >= s.radius[i] + s.radius[j], "members {i} and {j} of two dimers overlap at the fill");
+                }
+            }
+        }
+        check_members(&run);
+    }
+    while !run.finished() {
+        run.step().unwrap();
+    }
+    check_members(&run);
+    let out = run.outflow.as_ref().unwrap().total();
+    println!("dimer hopper: {out} dimers out, {} reinserted", run.reinserted);
+    assert!(out > 20 && run.reinserted > 0, "discharged {out}, reinserted {}", run.reinserted);
+    assert_eq!(run.world.particles.len(), 120);
+
+    // Removal instead of reinsertion: remove every third dimer, the others keep their members.
+    let remove: Vec<bool> = (0..run.world.particles.len()).map(|b| b % 3 == 0).collect();
+    let kept_ids: Vec<u32> = (0..remove.len()).filter(|&b| !remove[b]).map(|b| run.world.particles.id[b]).collect();
+    run.world.remove_grains(&remove);
+    assert_eq!(run.world.particles.id, kept_ids);
+    run.world.step().unwrap();
+    check_members(&run);
+}

@@ -89,10 +89,12 @@ pub fn read_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Error> {
     Ok((names, cols))
 }
 
-/// The grain table of a snapshot.
+/// The grain table of a snapshot: id, centre (of mass, m), velocity (m/s), angular velocity
+/// (rad/s), radius (m; a clump's bounding radius) and, when orientation is tracked (clumps), the
+/// unit quaternion `qw, qx, qy, qz` that maps the body's principal-axes frame to the world.
 pub fn grains(p: &Particles) -> Vec<Column> {
     let c = |f: &dyn Fn(usize) -> f64| (0..p.len()).map(f).collect::<Vec<f64>>();
-    vec![
+    let mut columns = vec![
         Column::Int("id", p.id.iter().map(|&i| i as i32).collect()),
         Column::Double("x_m", c(&|i| p.position[i].x)),
         Column::Double("y_m", c(&|i| p.position[i].y)),
@@ -104,7 +106,14 @@ pub fn grains(p: &Particles) -> Vec<Column> {
         Column::Double("wy_rad_s", c(&|i| p.omega[i].y)),
         Column::Double("wz_rad_s", c(&|i| p.omega[i].z)),
         Column::Double("radius_m", p.radius.clone()),
-    ]
+    ];
+    if let Some(o) = &p.orientation {
+        columns.push(Column::Double("qw", c(&|i| o.q[i].w)));
+        columns.push(Column::Double("qx", c(&|i| o.q[i].i)));
+        columns.push(Column::Double("qy", c(&|i| o.q[i].j)));
+        columns.push(Column::Double("qz", c(&|i| o.q[i].k)));
+    }
+    columns
 }
 
 /// A contact table; `names` are the two party columns, then the point and force columns.

@@ -1,6 +1,7 @@
 //! ParaView frames: VTK XML polydata (`.vtp`), one point per grain with `radius`, `id`, `velocity`
 //! and `omega` arrays (binary, base64-encoded), and a `.pvd` collection that lists the frames with
 //! their times. In ParaView: open `grains.pvd`, apply Glyph (sphere, scale by `radius`, factor 2).
+//! For clumps the points are the member spheres, and `id` is their clump's grain id.
 
 use crate::Particles;
 use base64::Engine;
@@ -26,6 +27,17 @@ fn array_i32(name: &str, data: &[i32]) -> String {
 
 /// The grains as a `.vtp` document.
 pub fn grains_vtp(p: &Particles) -> String {
+    spheres_vtp(p, &p.id)
+}
+
+/// Clump members as a `.vtp` document: one point per member sphere, its `id` the clump's grain id
+/// (colour by it to see the clumps), `velocity` the member's rigid-body velocity.
+pub fn members_vtp(c: &crate::clump::Clumps) -> String {
+    spheres_vtp(&c.spheres, &c.body_id)
+}
+
+/// Spheres with the given ids as a `.vtp` document.
+fn spheres_vtp(p: &Particles, ids: &[u32]) -> String {
     let n = p.len();
     let flat = |v: &[crate::Vec3]| v.iter().flat_map(|x| [x.x, x.y, x.z]).collect::<Vec<f64>>();
     let mut s = String::from(
@@ -35,7 +47,7 @@ pub fn grains_vtp(p: &Particles) -> String {
     s += &array_f64("position", 3, &flat(&p.position));
     s += "</Points>\n<PointData Scalars=\"radius\">\n";
     s += &array_f64("radius", 1, &p.radius);
-    s += &array_i32("id", &p.id.iter().map(|&i| i as i32).collect::<Vec<_>>());
+    s += &array_i32("id", &ids.iter().map(|&i| i as i32).collect::<Vec<_>>());
     s += &array_f64("velocity", 3, &flat(&p.velocity));
     s += &array_f64("omega", 3, &flat(&p.omega));
     s += "</PointData>\n<Verts>\n";

@@ -99,7 +99,14 @@ impl RunWriter {
         if due.vtk {
             let k = (w.time / run.scene.output.vtk_interval).round() as u64;
             let name = format!("grains_{k:06}.vtp");
-            write_atomic(&self.dir.join("vtk").join(&name), vtk::grains_vtp(&w.particles).as_bytes())?;
+            write_atomic(
+                &self.dir.join("vtk").join(&name),
+                match &w.clumps {
+                    Some(c) => vtk::members_vtp(c),
+                    None => vtk::grains_vtp(&w.particles),
+                }
+                .as_bytes(),
+            )?;
             self.frames.push((w.time, name));
             write_atomic(&self.dir.join("vtk").join("grains.pvd"), vtk::collection(&self.frames).as_bytes())?;
         }

@@ -150,8 +150,15 @@ pub const BEVERLOO_K: f64 = 1.5;
 /// Packing fraction of the grains whose centres lie between heights `z_low` and `z_high` (m) inside
 /// a container whose interior radius at height z is `radius_at(z)` (m): the grains' volume over
 /// the volume of that slab (numerical integration over 200 slices). Centre counting is unbiased
-/// on average at the cut planes and exact at the walls (grains do not cross them).
-pub fn packing_fraction(p: &Particles, z_low: f64, z_high: f64, radius_at: impl Fn(f64) -> f64) -> Option<f64> {
+/// on average at the cut planes and exact at the walls (grains do not cross them). A grain's volume
+/// is its mass over `density` (kg/m³), so that clumps count their solid volume.
+pub fn packing_fraction(
+    p: &Particles,
+    density: f64,
+    z_low: f64,
+    z_high: f64,
+    radius_at: impl Fn(f64) -> f64,
+) -> Option<f64> {
     if z_high <= z_low {
         return None;
     }
@@ -159,10 +166,8 @@ pub fn packing_fraction(p: &Particles, z_low: f64, z_high: f64, radius_at: impl 
     let h = (z_high - z_low) / slices as f64;
     let volume: f64 =
         (0..slices).map(|k| std::f64::consts::PI * radius_at(z_low + (k as f64 + 0.5) * h).powi(2) * h).sum();
-    let grains: f64 = (0..p.len())
-        .filter(|&i| (z_low..z_high).contains(&p.position[i].z))
-        .map(|i| 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3))
-        .sum();
+    let grains: f64 =
+        (0..p.len()).filter(|&i| (z_low..z_high).contains(&p.position[i].z)).map(|i| p.mass[i] / density).sum();
     (volume > 0.0).then(|| grains / volume)
 }
 

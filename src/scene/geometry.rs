@@ -47,9 +47,8 @@ impl Container {
         let tan = theta.tan();
         let r_o = 0.5 * g.orifice_diameter;
         let r = scene.grains.radius;
-        let tol = scene.grains.radius_tolerance;
         // <R³> of the uniform distribution: R³ (1 + tol²).
-        let grain_volume = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * (1.0 + tol * tol);
+        let grain_volume = scene.mean_grain_volume();
         let needed = scene.grains.count as f64 * grain_volume / (SIZING_PACKING_FRACTION * SIZING_FILL_SHARE);
         let (top_radius, z_top) = match g.kind {
             GeometryKind::Hopper => {
@@ -119,7 +118,7 @@ impl Container {
         }
         // The grains must fit once settled (the fill checks again with the drawn radii).
         let g = &scene.grains;
-        let grain_volume = 4.0 / 3.0 * std::f64::consts::PI * g.radius.powi(3) * (1.0 + g.radius_tolerance.powi(2));
+        let grain_volume = scene.mean_grain_volume();
         let capacity = super::fill::container_volume(self) * SIZING_PACKING_FRACTION;
         if g.count as f64 * grain_volume > capacity {
             return Err(Error::invalid(

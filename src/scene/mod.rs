@@ -25,6 +25,7 @@ pub mod reinsert;
 pub use geometry::Container;
 
 use crate::Error;
+use crate::clump::ClumpTemplate;
 use crate::contact::{CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, ThesisContact};
 use crate::integrate::{GearCoefficients, Integrator};
 use crate::stability::{self, TimeStepAdvice};
@@ -69,6 +70,30 @@ pub struct Grains {
     pub radius_tolerance: f64,
     /// Density (kg/m³); thesis 8000.
     pub density: f64,
+    /// `"sphere"` (thesis 4.3), `"dimer"`, `"trimer"` (thesis Fig. 31b-d) or `"clump"` (the
+    /// members listed in `members`). Clumps are rigid bodies of spheres (see [`crate::clump`]).
+    pub shape: Shape,
+    /// Dimer, trimer: distance between neighbouring member centres (m); unset: 2 R (touching,
+    /// Fig. 31b, d); larger: separated spheres joined rigidly (Fig. 31c).
+    pub member_distance: Option<f64>,
+    /// `shape = "clump"`: the members, each `[x, y, z, r]` (m) in the template's frame, at the
+    /// mean size; every clump is scaled by its size factor, uniform in 1 ± radius_tolerance.
+    pub members: Vec<[f64; 4]>,
+}
+
+/// Grain shapes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// One sphere of radius R (1 ± tolerance).
+    #[default]
+    Sphere,
+    /// Two spheres of radius R, `member_distance` apart.
+    Dimer,
+    /// Three aligned spheres of radius R, neighbours `member_distance` apart.
+    Trimer,
+    /// The members given in `grains.members`.
+    Clump,
 }
 
 /// The container: a conical hopper or a cylindrical silo with a conical bottom (thesis Fig. 11, 31a).
@@ -255,7 +280,15 @@ impl Default for Scene {
 
 impl Default for Grains {
     fn default() -> Self {
-        Self { count: 20_000, radius: 5e-3, radius_tolerance: 0.05, density: 8000.0 }
+        Self {
+            count: 20_000,
+            radius: 5e-3,
+            radius_tolerance: 0.05,
+            density: 8000.0,
+            shape: Shape::Sphere,
+            member_distance: None,
+            members: Vec::new(),
+        }
     }
 }
 
@@ -423,14 +456,50 @@ impl Scene {
         self.geometry.theta_deg.to_radians()
     }
 
-    /// Largest grain radius (m).
+    /// Largest grain radius (m); for clumps the largest bounding radius (about the centre of mass).
     pub fn max_radius(&self) -> f64 {
-        self.grains.radius * (1.0 + self.grains.radius_tolerance)
+        let r = match self.clump_template() {
+            Some(t) => t.rigid_body(1.0).map_or(self.grains.radius, |b| b.bounding_radius()),
+            None => self.grains.radius,
+        };
+        r * (1.0 + self.grains.radius_tolerance)
     }
 
-    /// Smallest grain radius (m).
+    /// Smallest contact-sphere radius (m): of a grain, or of a clump member.
     pub fn min_radius(&self) -> f64 {
-        self.grains.radius * (1.0 - self.grains.radius_tolerance)
+        let r = match self.clump_template() {
+            Some(t) => t.radii.iter().cloned().fold(f64::INFINITY, f64::min),
+            None => self.grains.radius,
+        };
+        r * (1.0 - self.grains.radius_tolerance)
+    }
+
+    /// The clump template of the mean size, for the clump shapes (None for spheres, or when the
+    /// shape's keys are invalid: [`Scene::validate`] says why).
+    pub fn clump_template(&self) -> Option<ClumpTemplate> {
+        let g = &self.grains;
+        let d = g.member_distance.unwrap_or(2.0 * g.radius);
+        match g.shape {
+            Shape::Sphere => None,
+            Shape::Dimer => ClumpTemplate::dimer(g.radius, d).ok(),
+            Shape::Trimer => ClumpTemplate::trimer(g.radius, d).ok(),
+            Shape::Clump => ClumpTemplate::new(
+                g.members.iter().map(|m| crate::Vec3::new(m[0], m[1], m[2])).collect(),
+                g.members.iter().map(|m| m[3]).collect(),
+            )
+            .ok(),
+        }
+    }
+
+    /// Mean solid volume of a grain (m³): `<s³>` = 1 + tol² for sizes uniform in 1 ± tol, times the
+    /// volume of the mean-size sphere or clump (the union of its members).
+    pub fn mean_grain_volume(&self) -> f64 {
+        let g = &self.grains;
+        let v = match self.clump_template() {
+            Some(t) => t.rigid_body(1.0).map_or(0.0, |b| b.mass),
+            None => 4.0 / 3.0 * std::f64::consts::PI * g.radius.powi(3),
+        };
+        v * (1.0 + g.radius_tolerance * g.radius_tolerance)
     }
 
     /// Radius of the virtual grain at the orifice edge R_G (m).
@@ -517,6 +586,7 @@ impl Scene {
         if !(0.0..0.5).contains(&g.radius_tolerance) {
             return Err(Error::invalid("grains.radius_tolerance", g.radius_tolerance, "0 <= tolerance < 0.5"));
         }
+        self.validate_shape()?;
         let geo = &self.geometry;
         if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) {
             return Err(Error::invalid("geometry.theta_deg", geo.theta_deg, "an angle in (0, 90) degrees"));
@@ -615,6 +685,58 @@ impl Scene {
         positive("output.energy_interval", o.energy_interval, "s")?;
         // Sizes that depend on several fields.
         self.container().validate(self)
+    }
+}
+
+impl Scene {
+    /// The shape keys: distances for dimers and trimers, members for clumps, nothing extra for
+    /// spheres; clumps with unequal principal moments need Gear-5 (its rotation scheme, eq. 4.8-4.12).
+    fn validate_shape(&self) -> Result<(), Error> {
+        let g = &self.grains;
+        match g.shape {
+            Shape::Sphere | Shape::Dimer | Shape::Trimer if !g.members.is_empty() => {
+                return Err(Error::invalid(
+                    "grains.members",
+                    format!("{} members", g.members.len()),
+                    "only with grains.shape = \"clump\"",
+                ));
+            }
+            Shape::Sphere | Shape::Clump if g.member_distance.is_some() => {
+                return Err(Error::invalid(
+                    "grains.member_distance",
+                    g.member_distance.unwrap_or_default(),
+                    "only with grains.shape = \"dimer\" or \"trimer\"",
+                ));
+            }
+            Shape::Clump if g.members.is_empty() => {
+                return Err(Error::invalid(
+                    "grains.members",
+                    "none",
+                    "at least one [x, y, z, r] (m) for shape = \"clump\"",
+                ));
+            }
+            _ => {}
+        }
+        if let Some(d) = g.member_distance {
+            positive("grains.member_distance", d, "m")?;
+        }
+        for (k, m) in g.members.iter().enumerate() {
+            if !m.iter().all(|x| x.is_finite()) || m[3] <= 0.0 {
+                return Err(Error::invalid(
+                    &format!("grains.members[{k}]"),
+                    format!("{m:?}"),
+                    "[x, y, z, r] (m), finite, with r > 0",
+                ));
+            }
+        }
+        if g.shape != Shape::Sphere && self.integration.integrator == IntegratorKind::Verlet {
+            return Err(Error::invalid(
+                "integration.integrator",
+                "verlet",
+                "\"gear5\" or \"gear5_position\" for clumps (Verlet's rotation is for spheres)",
+            ));
+        }
+        Ok(())
     }
 }
 

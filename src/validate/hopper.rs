@@ -591,13 +591,17 @@ pub fn quantities(c: &HopperCase, rec: &HopperRecord) -> Result<HopperQuantities
         for i in 0..last.id.len() {
             p.push_sphere(last.position[i], Vec3::zeros(), Vec3::zeros(), last.radius[i], density)?;
         }
-        let whole = crate::measure::discharge::packing_fraction(&p, z0, z1, |z| k.radius_at(z));
+        let whole = crate::measure::discharge::packing_fraction(&p, density, z0, z1, |z| k.radius_at(z));
         let slices: Vec<f64> = (0..4)
             .filter_map(|s| {
                 let h = (z1 - z0) / 4.0;
-                crate::measure::discharge::packing_fraction(&p, z0 + s as f64 * h, z0 + (s + 1) as f64 * h, |z| {
-                    k.radius_at(z)
-                })
+                crate::measure::discharge::packing_fraction(
+                    &p,
+                    density,
+                    z0 + s as f64 * h,
+                    z0 + (s + 1) as f64 * h,
+                    |z| k.radius_at(z),
+                )
             })
             .collect();
         if let Some(w) = whole {
