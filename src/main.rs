@@ -276,6 +276,14 @@ const COLLISION_TOLERANCE: f64 = 1e-6;
 /// rounding of the mesh distance computation.
 const INCLINE_TOLERANCE: f64 = 1e-6;
 
+/// Tolerance of the clump drops (positions relative to the distance travelled, velocities to the
+/// largest speed, ω to the largest spin): same law and time step, different integrators (our
+/// Gear-5, LIGGGHTS' multisphere scheme) and a start from LIGGGHTS' first step (its half-step
+/// velocity, g dt / 2 = 5e-6 m/s against speeds of 0.3-0.5 m/s). Measured: 2.5e-4 and 6.9e-4, with
+/// our own time-step error (dt against dt/4) 1.0e-4 and 2.0e-4; 2e-3 is about 3× the measured
+/// difference (docs/validation.md, "Clump drops").
+const CLUMP_TOLERANCE: f64 = 2e-3;
+
 type Reference = Vec<(String, String, f64)>;
 type LiveRun = Box<dyn Fn() -> Result<(Reference, String), Error>>;
 type Compare = Box<dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>>;
@@ -286,11 +294,12 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
         return Err(Error::invalid("code", code, "liggghts"));
     }
     let families: &[&str] = match case {
-        "all" => &["collisions", "incline", "hopper"],
+        "all" => &["collisions", "incline", "clumps", "hopper"],
         "collisions" => &["collisions"],
         "incline" => &["incline"],
+        "clumps" => &["clumps"],
         "hopper" => &["hopper"],
-        _ => return Err(Error::invalid("case", case, "collisions, incline, hopper or all")),
+        _ => return Err(Error::invalid("case", case, "collisions, incline, clumps, hopper or all")),
     };
     let mut failures = 0;
     for &family in families {
@@ -311,6 +320,28 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
                     let mut rows = Vec::new();
                     for c in liggghts::collision_cases() {
                         rows.extend(liggghts::compare(&c, &liggghts::run_sablier(&c)?, reference, COLLISION_TOLERANCE));
+                    }
+                    Ok(rows)
+                }),
+            ),
+            "clumps" => (
+                Box::new(move || {
+                    use sablier::validate::clumps;
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in clumps::clump_drop_cases() {
+                        let (q, v) = clumps::run_liggghts_clump(&c, &work.join(&c.name))?;
+                        version = v;
+                        rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
+                    }
+                    Ok((rows, version))
+                }),
+                Box::new(|reference: &Reference| {
+                    use sablier::validate::clumps;
+                    let mut rows = Vec::new();
+                    for c in clumps::clump_drop_cases() {
+                        let ours = clumps::run_sablier_clump(&c, reference, c.dt)?;
+                        rows.extend(clumps::compare_clump(&c, &ours, reference, CLUMP_TOLERANCE));
                     }
                     Ok(rows)
                 }),

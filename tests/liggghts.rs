@@ -112,3 +112,40 @@ fn hopper_settling_and_short_discharge_match_liggghts() {
     );
     assert!(sigma <= 2.0, "discharge rates differ by {sigma:.2} σ");
 }
+
+/// Clump drops (a tilted dimer landing on one end and tipping, a spinning trimer), LIGGGHTS
+/// `fix multisphere` against our clumps, both with `hertz tangential history` at dt = 1e-6 s:
+/// body centre, velocity and ω at 10 times. The integrators differ (our Gear-5, LIGGGHTS' rigid
+/// scheme), so the codes cannot agree to rounding; the bound 2e-3 (relative to distance travelled,
+/// largest speed, largest spin) is set about 3× above the measured 6.9e-4 and must stay well above
+/// our own time-step error, checked here too: the same runs at dt/4 differ from those at dt by
+/// 1.0e-4 and 2.0e-4 (first order: the contact onsets and the stick-slip switches are not smooth,
+/// which Gear-5's higher derivatives do not follow), asserted below a fifth of the bound.
+#[test]
+fn clump_drops_match_liggghts_multisphere() {
+    use sablier::validate::clumps;
+    let text = std::fs::read_to_string("reference-data/liggghts/clumps.csv").unwrap();
+    assert!(text.contains("LIGGGHTS-PUBLIC 3.8"), "provenance header names the LIGGGHTS version");
+    let reference = liggghts::read_reference(&text);
+    for c in clumps::clump_drop_cases() {
+        let ours = clumps::run_sablier_clump(&c, &reference, c.dt).unwrap();
+        let rows = clumps::compare_clump(&c, &ours, &reference, 2e-3);
+        assert_eq!(rows.len(), 90, "{}: every sample has a reference value", c.name);
+        let worst = rows.iter().map(|r| r.difference).fold(0.0, f64::max);
+        // Our own error: dt against dt/4, measured on the same scales.
+        let fine = clumps::run_sablier_clump(&c, &reference, c.dt / 4.0).unwrap();
+        let as_reference: Vec<(String, String, f64)> = reference
+            .iter()
+            .filter(|(n, q, _)| n == &c.name && q.starts_with("start_"))
+            .cloned()
+            .chain(fine.iter().map(|(q, v)| (c.name.clone(), q.clone(), *v)))
+            .collect();
+        let own =
+            clumps::compare_clump(&c, &ours, &as_reference, 2e-3).iter().map(|r| r.difference).fold(0.0, f64::max);
+        println!("{}: largest difference to LIGGGHTS {worst:.2e}, ours dt vs dt/4 {own:.2e}", c.name);
+        for r in &rows {
+            assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
+        }
+        assert!(own < 4e-4, "{}: our time-step error {own:e} is not small against the tolerance", c.name);
+    }
+}

@@ -1,0 +1,333 @@
+//! Case family 6, **clump drops**: one rigid clump (a tilted dimer, a spinning trimer) falls onto a
+//! plane under gravity, bounces and rolls, in LIGGGHTS (`fix particletemplate/multisphere`,
+//! `fix insert/pack` with `orientation template`, `fix multisphere`, a `primitive zplane` wall) and
+//! in sablier ([`crate::clump::Clumps`], Gear-5), both with the `hertz tangential history` law.
+//!
+//! LIGGGHTS places the clump at a random point of a small insertion box, so its state after the
+//! first step (read from a full-precision dump: the centre of mass as the mass-weighted mean of the
+//! members, the velocity likewise, ω from the members' `omega`) is sablier's starting state; the
+//! orientation is the template's (the step turns it by ω dt, below 1e-5 rad here). Both then run
+//! the remaining steps; ten samples of the centre, its velocity and ω are compared. The template's
+//! mass and inertia tensor are given to LIGGGHTS exactly (ours, `mass` and `inertia_tensor` with
+//! `use_density`), so its Monte Carlo estimate does not enter.
+
+use super::liggghts::{Basis, Row, invoke_liggghts};
+use crate::clump::{ClumpTemplate, Clumps};
+use crate::contact::LiggghtsHertzHistory;
+use crate::integrate::{GearCoefficients, Integrator};
+use crate::walls::{Wall, WallShape};
+use crate::{Error, Particles, Vec3, World};
+use nalgebra::{Matrix3, UnitQuaternion};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Density of the clumps (kg/m³).
+const DENSITY: f64 = 8000.0;
+/// Gravity (m/s²), along −z.
+const G: f64 = 9.81;
+/// Samples compared per case.
+const SAMPLES: u64 = 10;
+
+/// One clump drop, SI units.
+#[derive(Clone, Debug)]
+pub struct ClumpDropCase {
+    /// Case name.
+    pub name: String,
+    /// The clump, in its starting orientation (template frame = world frame at insertion).
+    pub template: ClumpTemplate,
+    /// Height of the insertion box's bottom (m); the box is 2 mm wide and 0.1 mm tall.
+    pub z_insert: f64,
+    /// Velocity at insertion (m/s).
+    pub velocity: Vec3,
+    /// Angular velocity at insertion (rad/s).
+    pub omega: Vec3,
+    /// Friction coefficient μ.
+    pub friction: f64,
+    /// Coefficient of restitution.
+    pub restitution: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Steps (LIGGGHTS' count; sablier starts after the first).
+    pub steps: u64,
+}
+
+/// The cases: a touching dimer tilted by 45° with a horizontal velocity (it lands on one end,
+/// tips and bounces), and an aligned trimer in a general orientation with spin.
+pub fn clump_drop_cases() -> Vec<ClumpDropCase> {
+    let r = 5e-3;
+    let tilt = UnitQuaternion::from_axis_angle(&Vec3::y_axis(), std::f64::consts::FRAC_PI_4);
+    let dimer = ClumpTemplate::dimer(r, 2.0 * r).expect("valid dimer");
+    let dimer = ClumpTemplate::new(dimer.centres.iter().map(|c| tilt * c).collect(), dimer.radii).expect("valid");
+    let turn = UnitQuaternion::from_euler_angles(0.4, -0.9, 0.3);
+    let trimer = ClumpTemplate::trimer(r, 2.0 * r).expect("valid trimer");
+    let trimer = ClumpTemplate::new(trimer.centres.iter().map(|c| turn * c).collect(), trimer.radii).expect("valid");
+    vec![
+        ClumpDropCase {
+            name: "dimer_tilted_drop".into(),
+            template: dimer,
+            z_insert: 0.0086,
+            velocity: Vec3::new(0.2, 0.0, -0.5),
+            omega: Vec3::zeros(),
+            friction: 0.6,
+            restitution: 0.5,
+            dt: 1e-6,
+            steps: 40_000,
+        },
+        ClumpDropCase {
+            name: "trimer_spinning_drop".into(),
+            template: trimer,
+            z_insert: 0.02,
+            velocity: Vec3::new(0.0, 0.1, -0.3),
+            omega: Vec3::new(3.0, -5.0, 8.0),
+            friction: 0.4,
+            restitution: 0.7,
+            dt: 1e-6,
+            steps: 60_000,
+        },
+    ]
+}
+
+/// Inertia tensor of the template about its centre of mass, template frame (kg m²).
+fn inertia_tensor(c: &ClumpDropCase) -> Result<(f64, Matrix3<f64>), Error> {
+    let b = c.template.rigid_body(DENSITY)?;
+    let a = b.axes.to_rotation_matrix();
+    let i = a.matrix() * Matrix3::from_diagonal(&b.principal_moments) * a.matrix().transpose();
+    Ok((b.mass, i))
+}
+
+/// The LIGGGHTS deck of a clump drop.
+pub fn clump_drop_input(c: &ClumpDropCase) -> Result<String, Error> {
+    let (mass, i) = inertia_tensor(c)?;
+    let t = &c.template;
+    let mut x = String::new();
+    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::clumps)", c.name);
+    x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
+    x += "region domain block -0.2 0.2 -0.2 0.2 -0.01 0.1 units box\ncreate_box 1 domain\n";
+    x += "neighbor 0.002 bin\nneigh_modify delay 0\n";
+    x += "fix m1 all property/global youngsModulus peratomtype 1.485e8\n";
+    x += "fix m2 all property/global poissonsRatio peratomtype 0.1\n";
+    let _ = writeln!(x, "fix m3 all property/global coefficientRestitution peratomtypepair 1 {:e}", c.restitution);
+    let _ = writeln!(x, "fix m4 all property/global coefficientFriction peratomtypepair 1 {:e}", c.friction);
+    x += "pair_style gran model hertz tangential history\npair_coeff * *\n";
+    let _ = writeln!(x, "timestep {:e}", c.dt);
+    x += "fix floor all wall/gran model hertz tangential history primitive type 1 zplane 0.0\n";
+    let spheres: Vec<String> = t
+        .centres
+        .iter()
+        .zip(&t.radii)
+        .map(|(p, r)| format!("{:.17e} {:.17e} {:.17e} {:.17e}", p.x, p.y, p.z, r))
+        .collect();
+    let _ = writeln!(
+        x,
+        "fix pts1 all particletemplate/multisphere 15485863 atom_type 1 density constant {DENSITY} nspheres {} \
+         ntry 1000000 spheres {} type 1 mass {mass:.17e} inertia_tensor {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} \
+         use_density",
+        t.radii.len(),
+        spheres.join(" "),
+        i[(0, 0)],
+        i[(0, 1)],
+        i[(0, 2)],
+        i[(1, 1)],
+        i[(1, 2)],
+        i[(2, 2)]
+    );
+    x += "fix pdd all particledistribution/discrete 32452843 1 pts1 1.0\n";
+    let _ = writeln!(x, "region box0 block -1e-3 1e-3 -1e-3 1e-3 {:e} {:e} units box", c.z_insert, c.z_insert + 1e-4);
+    let (v, w) = (c.velocity, c.omega);
+    let _ = writeln!(
+        x,
+        "fix ins all insert/pack seed 49979687 distributiontemplate pdd vel constant {:e} {:e} {:e} omega constant \
+         {:e} {:e} {:e} orientation template insert_every once overlapcheck yes particles_in_region 1 region box0 \
+         ntry_mc 100000",
+        v.x, v.y, v.z, w.x, w.y, w.z
+    );
+    x += "fix ms all multisphere\n";
+    let _ = writeln!(x, "fix gravi all gravity {G} vector 0 0 -1");
+    let format = "\"%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\"";
+    x += "dump first all custom 1 first.dump id x y z vx vy vz omegax omegay omegaz\n";
+    let _ = writeln!(x, "dump_modify first format {format}");
+    let _ = writeln!(x, "dump d all custom {} traj.dump id x y z vx vy vz omegax omegay omegaz", c.steps / SAMPLES);
+    let _ = writeln!(x, "dump_modify d format {format}");
+    x += "thermo 1000000\nrun 1\nundump first\n";
+    let _ = writeln!(x, "run {}", c.steps - 1);
+    Ok(x)
+}
+
+/// The body state in a dump frame: member rows `id x y z vx vy vz wx wy wz`, mass-weighted by the
+/// members' volumes (non-overlapping members: the centre of mass).
+fn body_state(rows: &[[f64; 10]], radii: &[f64]) -> [f64; 9] {
+    let mut order: Vec<&[f64; 10]> = rows.iter().collect();
+    order.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let (mut m, mut x, mut v) = (0.0, Vec3::zeros(), Vec3::zeros());
+    for (row, r) in order.iter().zip(radii) {
+        let mk = r.powi(3);
+        m += mk;
+        x += Vec3::new(row[1], row[2], row[3]) * mk;
+        v += Vec3::new(row[4], row[5], row[6]) * mk;
+    }
+    let (x, v) = (x / m, v / m);
+    let w = order.first().map_or(Vec3::zeros(), |r| Vec3::new(r[7], r[8], r[9]));
+    [x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z]
+}
+
+/// The frames of a LIGGGHTS custom dump: (step, rows).
+fn dump_frames(text: &str) -> Vec<(u64, Vec<[f64; 10]>)> {
+    let mut frames = Vec::new();
+    let mut lines = text.lines().peekable();
+    while let Some(l) = lines.next() {
+        if l.starts_with("ITEM: TIMESTEP") {
+            let step = lines.next().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
+            frames.push((step, Vec::new()));
+        } else if l.starts_with("ITEM: ATOMS") {
+            while let Some(row) = lines.peek() {
+                if row.starts_with("ITEM:") {
+                    break;
+                }
+                let v: Vec<f64> = row.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+                if v.len() >= 10
+                    && let Some(f) = frames.last_mut()
+                {
+                    f.1.push(std::array::from_fn(|k| v[k]));
+                }
+                lines.next();
+            }
+        }
+    }
+    frames
+}
+
+const NAMES: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"];
+
+/// Run a case in LIGGGHTS in `workdir`: the starting state (`start_*`) and the samples (`x@k` ...),
+/// and the LIGGGHTS version line.
+pub fn run_liggghts_clump(c: &ClumpDropCase, workdir: &Path) -> Result<(Vec<(String, f64)>, String), Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    std::fs::create_dir_all(workdir).map_err(io)?;
+    std::fs::write(workdir.join("in.case"), clump_drop_input(c)?).map_err(io)?;
+    let (text, version) = invoke_liggghts(workdir)?;
+    let read = |name: &str| std::fs::read_to_string(workdir.join(name)).map_err(io);
+    let fail = |what: String| Error::Io {
+        path: workdir.display().to_string(),
+        source: std::io::Error::other(format!(
+            "{what}; LIGGGHTS said: {}",
+            text.lines().rev().take(3).collect::<Vec<_>>().join(" | ")
+        )),
+    };
+    let n = c.template.radii.len();
+    let first = dump_frames(&read("first.dump")?);
+    let start = first
+        .iter()
+        .find(|(s, rows)| *s == 1 && rows.len() == n)
+        .ok_or_else(|| fail("no step-1 frame with the clump in first.dump".into()))?;
+    let mut q: Vec<(String, f64)> =
+        NAMES.iter().zip(body_state(&start.1, &c.template.radii)).map(|(k, v)| (format!("start_{k}"), v)).collect();
+    let every = c.steps / SAMPLES;
+    let frames = dump_frames(&read("traj.dump")?);
+    for k in 1..=SAMPLES {
+        let (_, rows) = frames
+            .iter()
+            .find(|(s, rows)| *s == k * every && rows.len() == n)
+            .ok_or_else(|| fail(format!("no frame at step {} in traj.dump", k * every)))?;
+        for (name, v) in NAMES.iter().zip(body_state(rows, &c.template.radii)) {
+            q.push((format!("{name}@{k}"), v));
+        }
+    }
+    Ok((q, version))
+}
+
+/// Run a case in sablier from the LIGGGHTS starting state in `reference` (its `start_*` rows):
+/// the samples at the same steps. Gear-5 (the clump's moments differ), the LIGGGHTS law.
+pub fn run_sablier_clump(
+    c: &ClumpDropCase,
+    reference: &[(String, String, f64)],
+    dt: f64,
+) -> Result<Vec<(String, f64)>, Error> {
+    let get = |k: &str| {
+        reference
+            .iter()
+            .find(|(cn, q, _)| cn == &c.name && q == &format!("start_{k}"))
+            .map(|r| r.2)
+            .ok_or_else(|| Error::invalid("reference", &c.name, &format!("a start_{k} row for the case")))
+    };
+    let s: Vec<f64> = NAMES.iter().map(|k| get(k)).collect::<Result<_, _>>()?;
+    let body = c.template.rigid_body(DENSITY)?;
+    let law = LiggghtsHertzHistory::from_material(1.485e8, 0.1, c.restitution, c.friction);
+    let mut p = Particles::new(true);
+    let mut clumps = Clumps::new();
+    let com = Vec3::new(s[0], s[1], s[2]);
+    // The template is given in the world frame: its rotation to the world is the identity.
+    clumps.add(
+        &mut p,
+        &body,
+        com,
+        Vec3::new(s[3], s[4], s[5]),
+        Vec3::new(s[6], s[7], s[8]),
+        UnitQuaternion::identity(),
+    );
+    let walls = vec![Wall::new("plane", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() })];
+    let gear = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT);
+    let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -G), dt, gear, 2e-3)?.with_clumps(clumps)?;
+    let ratio = (c.dt / dt).round() as u64;
+    let every = c.steps / SAMPLES * ratio;
+    let mut q = Vec::new();
+    rayon::scope(|_| -> Result<(), Error> {
+        // LIGGGHTS' step 1 is our start: the sample at its step k·every is our step k·every − 1.
+        let mut done = ratio;
+        for k in 1..=SAMPLES {
+            w.run_steps(k * every - done)?;
+            done = k * every;
+            let (x, v, o) = (w.particles.position[0], w.particles.velocity[0], w.particles.omega[0]);
+            for (name, val) in NAMES.iter().zip([x.x, x.y, x.z, v.x, v.y, v.z, o.x, o.y, o.z]) {
+                q.push((format!("{name}@{k}"), val));
+            }
+        }
+        Ok(())
+    })?;
+    Ok(q)
+}
+
+/// Compare the samples: positions relative to the largest distance travelled from the start,
+/// velocities to the largest speed seen, angular velocities to the largest |ω| seen (or that speed
+/// over the smallest member radius when larger).
+pub fn compare_clump(
+    c: &ClumpDropCase,
+    ours: &[(String, f64)],
+    reference: &[(String, String, f64)],
+    tolerance: f64,
+) -> Vec<Row> {
+    let lig = |q: &str| reference.iter().find(|(cn, n, _)| cn == &c.name && n == q).map(|r| r.2);
+    let start: Vec<f64> = NAMES.iter().map(|k| lig(&format!("start_{k}")).unwrap_or(0.0)).collect();
+    let norm3 = |prefix: [&str; 3], k: u64| {
+        Vec3::new(
+            lig(&format!("{}@{k}", prefix[0])).unwrap_or(0.0),
+            lig(&format!("{}@{k}", prefix[1])).unwrap_or(0.0),
+            lig(&format!("{}@{k}", prefix[2])).unwrap_or(0.0),
+        )
+    };
+    let start_x = Vec3::new(start[0], start[1], start[2]);
+    let travel = (1..=SAMPLES).map(|k| (norm3(["x", "y", "z"], k) - start_x).norm()).fold(1e-3, f64::max);
+    let speed = (1..=SAMPLES).map(|k| norm3(["vx", "vy", "vz"], k).norm()).fold(c.velocity.norm(), f64::max);
+    let r_min = c.template.radii.iter().cloned().fold(f64::INFINITY, f64::min);
+    let spin = (1..=SAMPLES).map(|k| norm3(["wx", "wy", "wz"], k).norm()).fold(speed / r_min, f64::max);
+    ours.iter()
+        .filter_map(|(q, value)| {
+            let l = lig(q)?;
+            let (scale, offset) = match q.split('@').next().unwrap_or("") {
+                "x" => (travel, start[0]),
+                "y" => (travel, start[1]),
+                "z" => (travel, start[2]),
+                n if n.starts_with('v') => (speed, 0.0),
+                _ => (spin, 0.0),
+            };
+            Some(Row {
+                case: c.name.clone(),
+                quantity: q.clone(),
+                liggghts: l,
+                sablier: *value,
+                difference: ((value - offset) - (l - offset)).abs() / scale,
+                tolerance,
+                basis: Basis::Relative,
+            })
+        })
+        .collect()
+}
