@@ -334,6 +334,9 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
                         version = v;
                         rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
                     }
+                    let c = clumps::clump_pack_case();
+                    let (q, _) = clumps::run_liggghts_pack(&c, &work.join(&c.name))?;
+                    rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
                     Ok((rows, version))
                 }),
                 Box::new(|reference: &Reference| {
@@ -343,6 +346,12 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
                         let ours = clumps::run_sablier_clump(&c, reference, c.dt)?;
                         rows.extend(clumps::compare_clump(&c, &ours, reference, CLUMP_TOLERANCE));
                     }
+                    let c = clumps::clump_pack_case();
+                    let mut runs = vec![clumps::run_sablier_pack(&c, reference, 0.0)?];
+                    for shift in clumps::PACK_SHIFTS {
+                        runs.push(clumps::run_sablier_pack(&c, reference, shift)?);
+                    }
+                    rows.extend(clumps::compare_pack(&c, &runs, reference, sablier::validate::hopper::T99_4DOF));
                     Ok(rows)
                 }),
             ),

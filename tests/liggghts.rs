@@ -149,3 +149,36 @@ fn clump_drops_match_liggghts_multisphere() {
         assert!(own < 4e-4, "{}: our time-step error {own:e} is not small against the tolerance", c.name);
     }
 }
+
+/// A small packing: 100 touching dimers inserted by LIGGGHTS at random orientations settle for
+/// 0.4 s in a 60 mm box; we start from LIGGGHTS' inserted state. Translational kinetic energy, mean
+/// centre height and highest member top at 8 times. The settling is chaotic, so the bound of each
+/// row is the spread of five of our realisations (centres moved by 1-5 nm), t σ √2 / |L|, plus the
+/// drop cases' 2e-3 for the early, still deterministic samples; asserted jointly over the 24 rows
+/// (t = 10.80, Bonferroni at 99 %), the per-row verdicts (t = 4.604) printed.
+#[test]
+fn dimer_packing_matches_liggghts_multisphere_statistically() {
+    use sablier::validate::{clumps, hopper};
+    let text = std::fs::read_to_string("reference-data/liggghts/clumps.csv").unwrap();
+    let reference = liggghts::read_reference(&text);
+    let c = clumps::clump_pack_case();
+    let mut runs = vec![clumps::run_sablier_pack(&c, &reference, 0.0).unwrap()];
+    for shift in clumps::PACK_SHIFTS {
+        runs.push(clumps::run_sablier_pack(&c, &reference, shift).unwrap());
+    }
+    let rows = clumps::compare_pack(&c, &runs, &reference, clumps::T99_4DOF_FAMILY24);
+    assert_eq!(rows.len(), 24, "every sample has a reference value");
+    let per_row = clumps::compare_pack(&c, &runs, &reference, hopper::T99_4DOF);
+    println!("{} of 24 rows within their own 99 % bound", per_row.iter().filter(|r| r.agrees()).count());
+    for r in &rows {
+        println!(
+            "{} LIGGGHTS {:.6e} sablier {:.6e} difference {:.2e} bound {:.2e}",
+            r.quantity, r.liggghts, r.sablier, r.difference, r.tolerance
+        );
+        assert!(r.agrees(), "{}: LIGGGHTS {:e}, sablier {:e}", r.quantity, r.liggghts, r.sablier);
+    }
+    // The settled packing itself, more tightly than the joint bound (which allows 28 % there): the
+    // last mean height within 3 % (measured 1.9 %; the spread σ of our realisations is 1.8 %).
+    let last = rows.iter().find(|r| r.quantity == "mean_z@8").unwrap();
+    assert!(last.difference < 0.03, "settled mean height {} vs {}", last.sablier, last.liggghts);
+}

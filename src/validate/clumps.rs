@@ -331,3 +331,270 @@ pub fn compare_clump(
         })
         .collect()
 }
+
+/// Case family 6b, **a small dimer packing**: `count` touching dimers (R = 5 mm) inserted by
+/// LIGGGHTS (`fix insert/pack`, random orientations, at rest) into a 60 mm square box with plane
+/// walls settle under gravity. LIGGGHTS' inserted state (dumped after step 1: the members of body k
+/// are atoms 2k − 1 and 2k) is our start; the axis of each dimer gives its orientation (the dimer is
+/// axisymmetric, so the turn about its axis does not matter). Compared at 8 times: the bodies'
+/// translational kinetic energy and mean centre height, and the highest member top. The packing is
+/// chaotic, so the codes part after a few contacts; the tolerance comes from our own spread: five
+/// realisations whose starting centres differ by ≤ 1 nm.
+#[derive(Clone, Debug)]
+pub struct ClumpPackCase {
+    /// Case name.
+    pub name: String,
+    /// Dimers.
+    pub count: usize,
+    /// Time step (s).
+    pub dt: f64,
+    /// Steps (LIGGGHTS' count).
+    pub steps: u64,
+    /// Restitution.
+    pub restitution: f64,
+    /// Friction coefficient.
+    pub friction: f64,
+}
+
+/// Half width of the packing box (m).
+const PACK_HALF: f64 = 0.03;
+/// Samples of the packing case.
+const PACK_SAMPLES: u64 = 8;
+/// Member radius of the packing dimers (m).
+const PACK_R: f64 = 5e-3;
+
+/// The packing case: 100 dimers, 0.4 s at dt = 1e-5 s.
+pub fn clump_pack_case() -> ClumpPackCase {
+    ClumpPackCase { name: "dimer_packing".into(), count: 100, dt: 1e-5, steps: 40_000, restitution: 0.5, friction: 0.6 }
+}
+
+/// The LIGGGHTS deck of the packing case.
+pub fn clump_pack_input(c: &ClumpPackCase) -> Result<String, Error> {
+    let template = ClumpTemplate::dimer(PACK_R, 2.0 * PACK_R)?;
+    let drop = ClumpDropCase {
+        name: c.name.clone(),
+        template,
+        z_insert: 0.0,
+        velocity: Vec3::zeros(),
+        omega: Vec3::zeros(),
+        friction: c.friction,
+        restitution: c.restitution,
+        dt: c.dt,
+        steps: c.steps,
+    };
+    // The drop deck up to the wall, then the box walls, the template and a packing insertion.
+    let deck = clump_drop_input(&drop)?;
+    let mut x = String::new();
+    for line in deck.lines() {
+        if line.starts_with("region box0") {
+            let h = PACK_HALF - 2.0 * PACK_R - 1e-3;
+            let _ = writeln!(x, "region box0 block {:e} {h:e} {:e} {h:e} 0.011 0.29 units box", -h, -h);
+        } else if line.starts_with("fix ins ") {
+            let _ = writeln!(
+                x,
+                "fix ins all insert/pack seed 49979687 distributiontemplate pdd vel constant 0 0 0 orientation random \
+                 insert_every once overlapcheck yes particles_in_region {} region box0 ntry_mc 100000",
+                c.count
+            );
+        } else if line.starts_with("fix floor ") {
+            x += line;
+            x += "\n";
+            for (k, (axis, at)) in
+                [("xplane", -PACK_HALF), ("xplane", PACK_HALF), ("yplane", -PACK_HALF), ("yplane", PACK_HALF)]
+                    .iter()
+                    .enumerate()
+            {
+                let _ = writeln!(
+                    x,
+                    "fix side{k} all wall/gran model hertz tangential history primitive type 1 {axis} {at:e}"
+                );
+            }
+        } else if line.starts_with("dump d ") {
+            let _ = writeln!(
+                x,
+                "dump d all custom {} traj.dump id x y z vx vy vz omegax omegay omegaz",
+                c.steps / PACK_SAMPLES
+            );
+        } else if line.starts_with("region domain") {
+            x += "region domain block -0.04 0.04 -0.04 0.04 -0.01 0.3 units box\n";
+        } else if line.starts_with("# sablier") {
+            let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::clumps)", c.name);
+        } else {
+            x += line;
+            x += "\n";
+        }
+    }
+    Ok(x)
+}
+
+/// Bodies from the member rows of a frame (atoms 2k − 1, 2k form body k): centre, velocity, ω and
+/// the axis (from the first member to the second).
+fn dimer_bodies(rows: &[[f64; 10]]) -> Vec<(Vec3, Vec3, Vec3, Vec3)> {
+    let mut sorted: Vec<&[f64; 10]> = rows.iter().collect();
+    sorted.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    sorted
+        .chunks(2)
+        .filter(|p| p.len() == 2)
+        .map(|p| {
+            let (a, b) = (p[0], p[1]);
+            let xa = Vec3::new(a[1], a[2], a[3]);
+            let xb = Vec3::new(b[1], b[2], b[3]);
+            let v = (Vec3::new(a[4], a[5], a[6]) + Vec3::new(b[4], b[5], b[6])) * 0.5;
+            ((xa + xb) * 0.5, v, Vec3::new(a[7], a[8], a[9]), (xb - xa).normalize())
+        })
+        .collect()
+}
+
+/// The compared quantities of one frame: bodies' translational kinetic energy (J), mean centre
+/// height (m), highest member top (m).
+fn pack_quantities(k: u64, centres: &[Vec3], velocities: &[Vec3], axes: &[Vec3], mass: f64) -> Vec<(String, f64)> {
+    let ke: f64 = velocities.iter().map(|v| 0.5 * mass * v.norm_squared()).sum();
+    let mean_z = centres.iter().map(|x| x.z).sum::<f64>() / centres.len() as f64;
+    let top =
+        centres.iter().zip(axes).map(|(x, a)| x.z + PACK_R * a.z.abs() + PACK_R).fold(f64::NEG_INFINITY, f64::max);
+    vec![(format!("ke@{k}"), ke), (format!("mean_z@{k}"), mean_z), (format!("top@{k}"), top)]
+}
+
+/// Run the packing in LIGGGHTS: the starting state (`start_k_*` rows per body: centre, velocity,
+/// ω, axis) and the quantities at the samples.
+pub fn run_liggghts_pack(c: &ClumpPackCase, workdir: &Path) -> Result<(Vec<(String, f64)>, String), Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    std::fs::create_dir_all(workdir).map_err(io)?;
+    std::fs::write(workdir.join("in.case"), clump_pack_input(c)?).map_err(io)?;
+    let (text, version) = invoke_liggghts(workdir)?;
+    let read = |name: &str| std::fs::read_to_string(workdir.join(name)).map_err(io);
+    let fail = |what: String| Error::Io {
+        path: workdir.display().to_string(),
+        source: std::io::Error::other(format!(
+            "{what}; LIGGGHTS said: {}",
+            text.lines().rev().take(3).collect::<Vec<_>>().join(" | ")
+        )),
+    };
+    let first = dump_frames(&read("first.dump")?);
+    let start = first
+        .iter()
+        .find(|(s, rows)| *s == 1 && rows.len() == 2 * c.count)
+        .ok_or_else(|| fail(format!("no step-1 frame with {} members in first.dump", 2 * c.count)))?;
+    let mut q = Vec::new();
+    for (k, (x, v, w, a)) in dimer_bodies(&start.1).iter().enumerate() {
+        for (name, u) in [("x", x), ("v", v), ("w", w), ("a", a)] {
+            for (axis, value) in ["x", "y", "z"].iter().zip(u.iter()) {
+                q.push((format!("start_{k}_{name}{axis}"), *value));
+            }
+        }
+    }
+    let mass = ClumpTemplate::dimer(PACK_R, 2.0 * PACK_R)?.rigid_body(DENSITY)?.mass;
+    let every = c.steps / PACK_SAMPLES;
+    let frames = dump_frames(&read("traj.dump")?);
+    for k in 1..=PACK_SAMPLES {
+        let (_, rows) = frames
+            .iter()
+            .find(|(s, rows)| *s == k * every && rows.len() == 2 * c.count)
+            .ok_or_else(|| fail(format!("no frame at step {} in traj.dump", k * every)))?;
+        let b = dimer_bodies(rows);
+        let (xs, vs, axes): (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) =
+            (b.iter().map(|b| b.0).collect(), b.iter().map(|b| b.1).collect(), b.iter().map(|b| b.3).collect());
+        q.extend(pack_quantities(k, &xs, &vs, &axes, mass));
+    }
+    Ok((q, version))
+}
+
+/// Run the packing in sablier from LIGGGHTS' start in `reference`, every body's centre moved by
+/// `shift` (m) times a fixed pseudo-random unit vector (0 for the main run): the quantities at the
+/// samples.
+pub fn run_sablier_pack(
+    c: &ClumpPackCase,
+    reference: &[(String, String, f64)],
+    shift: f64,
+) -> Result<Vec<(String, f64)>, Error> {
+    let get = |key: String| {
+        reference
+            .iter()
+            .find(|(cn, q, _)| cn == &c.name && q == &key)
+            .map(|r| r.2)
+            .ok_or_else(|| Error::invalid("reference", &c.name, &format!("a {key} row for the case")))
+    };
+    let vec_of = |k: usize, name: &str| -> Result<Vec3, Error> {
+        Ok(Vec3::new(
+            get(format!("start_{k}_{name}x"))?,
+            get(format!("start_{k}_{name}y"))?,
+            get(format!("start_{k}_{name}z"))?,
+        ))
+    };
+    let body = ClumpTemplate::dimer(PACK_R, 2.0 * PACK_R)?.rigid_body(DENSITY)?;
+    // The template's axis (member 1 → member 2) in the template frame.
+    let t_axis = Vec3::x();
+    let mut p = Particles::new(true);
+    let mut clumps = Clumps::new();
+    for k in 0..c.count {
+        let (x, v, w, a) = (vec_of(k, "x")?, vec_of(k, "v")?, vec_of(k, "w")?, vec_of(k, "a")?);
+        let jitter =
+            Vec3::new((k as f64 * 1.7).sin(), (k as f64 * 2.3).cos(), (k as f64 * 0.7).sin()).normalize() * shift;
+        let q = UnitQuaternion::rotation_between(&t_axis, &a)
+            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vec3::z_axis(), std::f64::consts::PI));
+        clumps.add(&mut p, &body, x + jitter, v, w, q);
+    }
+    let plane = |name: &str, point: Vec3, normal: Vec3| Wall::new(name, WallShape::Plane { point, normal });
+    let walls = vec![
+        plane("floor", Vec3::zeros(), Vec3::z()),
+        plane("x-", Vec3::new(-PACK_HALF, 0.0, 0.0), Vec3::x()),
+        plane("x+", Vec3::new(PACK_HALF, 0.0, 0.0), -Vec3::x()),
+        plane("y-", Vec3::new(0.0, -PACK_HALF, 0.0), Vec3::y()),
+        plane("y+", Vec3::new(0.0, PACK_HALF, 0.0), -Vec3::y()),
+    ];
+    let law = LiggghtsHertzHistory::from_material(1.485e8, 0.1, c.restitution, c.friction);
+    let gear = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT);
+    let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -G), c.dt, gear, 2e-3)?.with_clumps(clumps)?;
+    let every = c.steps / PACK_SAMPLES;
+    let mut q = Vec::new();
+    rayon::scope(|_| -> Result<(), Error> {
+        let mut done = 1;
+        for k in 1..=PACK_SAMPLES {
+            w.run_steps(k * every - done)?;
+            done = k * every;
+            let qs = &w.particles.orientation.as_ref().expect("clumps track orientation").q;
+            let axes: Vec<Vec3> =
+                qs.iter().map(|q| UnitQuaternion::new_normalize(*q) * body.axes.inverse() * t_axis).collect();
+            q.extend(pack_quantities(k, &w.particles.position, &w.particles.velocity, &axes, body.mass));
+        }
+        Ok(())
+    })?;
+    Ok(q)
+}
+
+/// Two-sided 99 % Student factor for 4 degrees of freedom taken jointly over the packing's 24 rows
+/// (Bonferroni: the quantile 1 − 0.01/48 of t₄, whose CDF is 1/2 + t (t² + 6) / (2 (t² + 4)^{3/2})).
+pub const T99_4DOF_FAMILY24: f64 = 10.80;
+
+/// Shifts (m) of our realisations of the packing: the spread of chaotic runs from one start.
+pub const PACK_SHIFTS: [f64; 5] = [1e-9, 2e-9, 3e-9, 4e-9, 5e-9];
+
+/// Compare the packing: each quantity relative to its LIGGGHTS value, within `t σ √2 / |L|` (σ the
+/// spread of our realisations, t the 99 % Student factor for their number) plus the drop cases'
+/// integrator bound 2e-3. `ours[0]` is the unshifted run, the others the realisations.
+pub fn compare_pack(
+    c: &ClumpPackCase,
+    ours: &[Vec<(String, f64)>],
+    reference: &[(String, String, f64)],
+    t: f64,
+) -> Vec<Row> {
+    ours[0]
+        .iter()
+        .filter_map(|(q, value)| {
+            let l = reference.iter().find(|(cn, n, _)| cn == &c.name && n == q)?.2;
+            let values: Vec<f64> =
+                ours[1..].iter().filter_map(|r| r.iter().find(|(n, _)| n == q).map(|x| x.1)).collect();
+            let mean = values.iter().sum::<f64>() / values.len() as f64;
+            let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() as f64 - 1.0)).sqrt();
+            Some(Row {
+                case: c.name.clone(),
+                quantity: q.clone(),
+                liggghts: l,
+                sablier: *value,
+                difference: (value - l).abs() / l.abs(),
+                tolerance: t * sd * std::f64::consts::SQRT_2 / l.abs() + 2e-3,
+                basis: Basis::Relative,
+            })
+        })
+        .collect()
+}
