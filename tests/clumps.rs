@@ -249,3 +249,34 @@ fn dimer_hopper_fills_discharges_and_reinserts() {
     run.world.step().unwrap();
     check_members(&run);
 }
+
+/// The outputs of clumps: the ParaView frame has one point per member (its `id` the clump's grain
+/// id), and the snapshot table carries the orientation quaternion, of unit norm.
+#[test]
+fn clump_outputs_show_members_and_orientation() {
+    let tri = ClumpTemplate::trimer(R, 2.0 * R).unwrap().rigid_body(DENSITY).unwrap();
+    let mut p = Particles::new(true);
+    let mut c = Clumps::new();
+    for k in 0..4 {
+        let q = UnitQuaternion::from_euler_angles(0.3 * k as f64, 0.1, -0.2);
+        c.add(&mut p, &tri, Vec3::new(0.05 * k as f64, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), q);
+    }
+    let w = World::new(p, vec![], ThesisContact::THESIS, Vec3::zeros(), 1e-6, GEAR, 0.1 * R)
+        .unwrap()
+        .with_clumps(c)
+        .unwrap();
+    let vtp = sablier::io::vtk::members_vtp(w.clumps.as_ref().unwrap());
+    assert!(vtp.contains("NumberOfPoints=\"12\""), "three members for each of four trimers");
+    let columns = sablier::io::snapshot::grains(&w.particles);
+    let names: Vec<&str> = columns
+        .iter()
+        .map(|c| match c {
+            sablier::io::snapshot::Column::Int(n, _) | sablier::io::snapshot::Column::Double(n, _) => *n,
+        })
+        .collect();
+    for q in ["qw", "qx", "qy", "qz"] {
+        assert!(names.contains(&q), "snapshot column {q} in {names:?}");
+    }
+    let o = w.particles.orientation.as_ref().unwrap();
+    assert!(o.q.iter().all(|q| (q.norm() - 1.0).abs() < 1e-12));
+}
