@@ -179,6 +179,8 @@ impl<L: ContactLaw> Run<L> {
             scene.integrator(),
             scene.skin(),
         )?;
+        let (mu_static, mu_dynamic) = scene.wall_friction();
+        world = world.with_wall_law(law.with_friction(mu_static, mu_dynamic));
         if let Some(c) = clumps {
             world = world.with_clumps(c)?;
         }

@@ -72,8 +72,11 @@ pub struct World<L: ContactLaw> {
     pub particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
-    /// The contact law, for grain-grain and grain-wall contacts alike.
+    /// The contact law of grain-grain contacts.
     pub law: L,
+    /// The contact law of grain-wall contacts: `law` unless set apart ([`World::with_wall_law`],
+    /// e.g. a wall friction other than the grains').
+    pub wall_law: L,
     /// Gravitational acceleration (m/s²); the thesis uses `(0, 0, −10)`.
     pub gravity: Vec3,
     /// Time step Δt (s).
@@ -140,6 +143,7 @@ impl<L: ContactLaw> World<L> {
             particles,
             walls,
             law,
+            wall_law: law,
             gravity,
             dt,
             time: 0.0,
@@ -154,6 +158,12 @@ impl<L: ContactLaw> World<L> {
             clumps: None,
             initialised: false,
         })
+    }
+
+    /// Use `wall_law` for the grain-wall contacts.
+    pub fn with_wall_law(mut self, wall_law: L) -> Self {
+        self.wall_law = wall_law;
+        self
     }
 
     /// Make the grains clump bodies with the members in `clumps` (one entry per grain, in grain
@@ -290,6 +300,7 @@ impl<L: ContactLaw> World<L> {
             Scratch { pair_out: &mut self.pair_out, wall_out: &mut self.wall_out, views: &mut self.views };
         contact_forces(
             &self.law,
+            &self.wall_law,
             self.dt,
             spheres,
             &self.walls,
@@ -558,6 +569,7 @@ struct Scratch<'a> {
 #[allow(clippy::too_many_arguments)]
 fn contact_forces<L: ContactLaw>(
     law: &L,
+    wall_law: &L,
     dt: f64,
     p: &mut Particles,
     walls: &[Wall],
@@ -619,7 +631,7 @@ fn contact_forces<L: ContactLaw>(
             .zip(wall_out.par_iter_mut())
             .with_min_len(1024)
             .for_each(|((pair, hist), out)| {
-                *out = wall_contact(law, p, pair[0] as usize, &walls[pair[1] as usize], hist, dt);
+                *out = wall_contact(wall_law, p, pair[0] as usize, &walls[pair[1] as usize], hist, dt);
             });
     }
     let (pair_out, wall_out, nl) = (&**pair_out, &**wall_out, &*nl);

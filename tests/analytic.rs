@@ -356,6 +356,11 @@ use sablier::walls::{Wall, WallShape};
 /// measured by the second difference of its position at 0.1, 0.2 and 0.3 s (exact for a constant
 /// acceleration, insensitive to the transient at release).
 fn incline_acceleration<L: ContactLaw + stability::Linearise>(law: L, theta: f64) -> f64 {
+    incline_acceleration_walls(law, law, theta)
+}
+
+/// [`incline_acceleration`] with `wall_law` for the grain-plane contact.
+fn incline_acceleration_walls<L: ContactLaw + stability::Linearise>(law: L, wall_law: L, theta: f64) -> f64 {
     let n = Vec3::new(theta.sin(), 0.0, theta.cos());
     let down = Vec3::new(theta.cos(), 0.0, -theta.sin());
     let g = 10.0;
@@ -368,7 +373,7 @@ fn incline_acceleration<L: ContactLaw + stability::Linearise>(law: L, theta: f64
     let walls = vec![Wall::new("incline", WallShape::Plane { point: Vec3::zeros(), normal: n })];
     let advice = stability::advise(&law, R, DENSITY, 0.5, None, &GEAR).unwrap();
     let dt = advice.advised;
-    let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -g), dt, GEAR, 0.2 * R).unwrap();
+    let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -g), dt, GEAR, 0.2 * R).unwrap().with_wall_law(wall_law);
     let x0 = w.particles.position[0];
     let mut s = [0.0; 3];
     for (k, t) in [0.1, 0.2, 0.3].iter().enumerate() {
@@ -406,6 +411,15 @@ fn sphere_on_incline_rolls_or_slides() {
     let a = incline_acceleration(lig, slide);
     let expected = g * (slide.sin() - 0.3 * slide.cos());
     println!("LIGGGHTS sliding: a = {a:.5} vs {expected:.5}");
+    assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
+
+    // A wall friction apart from the grains' (`model.wall_mu_static`, `wall_mu_dynamic`): grains
+    // with μs = 0.8 on a wall of μs = μd = 0.1 at 30° slide (tan θ > 3.5 · 0.1) at
+    // g (sin θ − 0.1 cos θ) = 4.134 m/s², not roll at (5/7) g sin θ = 3.571 m/s².
+    let wall = law.with_friction(0.1, 0.1);
+    let a = incline_acceleration_walls(law, wall, roll);
+    let expected = g * (roll.sin() - 0.1 * roll.cos());
+    println!("wall friction 0.1: a = {a:.5} vs g (sin θ − 0.1 cos θ) = {expected:.5}");
     assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
 }
 

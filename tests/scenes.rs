@@ -187,6 +187,37 @@ fn bad_inputs_name_the_key() {
     let mut s = base();
     s.grains.radius = f64::NAN;
     assert!(error_of(s).contains("`grains.radius`: NaN"));
+    // Wall friction: its own range, and only the keys of the chosen law.
+    let mut s = base();
+    s.model.wall_mu_static = Some(0.2);
+    assert!(
+        error_of(s).contains("`model.wall_mu_dynamic`: 0.6 (allowed: 0 <= wall_mu_dynamic <= wall_mu_static = 0.2)")
+    );
+    let mut s = base();
+    s.model.wall_friction = Some(0.3);
+    assert!(error_of(s).contains("`model.wall_friction`"));
+    // Clump keys: members only for shape = "clump", Verlet not for clumps.
+    let mut s = base();
+    s.grains.members = vec![[0.0, 0.0, 0.0, 0.005]];
+    assert!(error_of(s).contains("`grains.members`"));
+    let mut s = base();
+    s.grains.shape = sablier::scene::Shape::Dimer;
+    s.integration.integrator = sablier::scene::IntegratorKind::Verlet;
+    assert!(error_of(s).contains("`integration.integrator`"));
+    let mut s = base();
+    s.grains.shape = sablier::scene::Shape::Clump;
+    assert!(error_of(s).contains("`grains.members`: none"));
+}
+
+/// The wall friction keys reach the grain-wall law, and only it.
+#[test]
+fn wall_friction_sets_the_wall_law_only() {
+    let mut scene = small_scene();
+    scene.model.wall_mu_static = Some(0.3);
+    scene.model.wall_mu_dynamic = Some(0.2);
+    let run = thesis_run(scene);
+    assert_eq!((run.world.wall_law.tangential.mu_static, run.world.wall_law.tangential.mu_dynamic), (0.3, 0.2));
+    assert_eq!((run.world.law.tangential.mu_static, run.world.law.tangential.mu_dynamic), (0.8, 0.6));
 }
 
 /// A time step beyond the stability limit is an error that prints the numbers.

@@ -59,6 +59,13 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
     /// The force of one contact. `history` is the contact's tangential history (unused when
     /// `HAS_HISTORY` is false); `dt` the time step (s).
     fn force(&self, g: &ContactGeometry, history: &mut TangentialHistory, dt: f64) -> ContactForce;
+
+    /// The same law with the friction coefficients `mu_static`, `mu_dynamic` (for a wall friction
+    /// that differs from the grains'). A law with one coefficient takes `mu_static`; a frictionless
+    /// law is returned unchanged.
+    fn with_friction(self, _mu_static: f64, _mu_dynamic: f64) -> Self {
+        self
+    }
 }
 
 /// Elastic Hertz contact without friction (thesis eq. 4.13, no damping, no tangential force).
@@ -107,6 +114,12 @@ impl ContactLaw for ThesisContact {
         let fn_ = normal::kuwabara_kono(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
         let ft = tangential::cundall_strack_luding(&self.tangential, &g.normal, &g.tangential_velocity, fn_, dt, h);
         ContactForce { normal: fn_, tangential: ft }
+    }
+
+    fn with_friction(mut self, mu_static: f64, mu_dynamic: f64) -> Self {
+        self.tangential.mu_static = mu_static;
+        self.tangential.mu_dynamic = mu_dynamic;
+        self
     }
 }
 
@@ -158,6 +171,11 @@ impl ContactLaw for LiggghtsHertzHistory {
         let gamma_t = damping * (8.0 * self.g_star).sqrt();
         let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
         ContactForce { normal: fn_, tangential: ft }
+    }
+
+    fn with_friction(mut self, mu_static: f64, _mu_dynamic: f64) -> Self {
+        self.mu = mu_static;
+        self
     }
 }
 

@@ -154,6 +154,12 @@ pub struct Model {
     pub friction: f64,
     /// LIGGGHTS: clip the normal force at zero (`limitForce on`); LIGGGHTS' default is off.
     pub limit_force: bool,
+    /// Thesis: static friction of grain-wall contacts; unset: `mu_static`.
+    pub wall_mu_static: Option<f64>,
+    /// Thesis: dynamic friction of grain-wall contacts, ≤ the wall's static one; unset: `mu_dynamic`.
+    pub wall_mu_dynamic: Option<f64>,
+    /// LIGGGHTS: friction coefficient of grain-wall contacts; unset: `friction`.
+    pub wall_friction: Option<f64>,
 }
 
 /// Contact law kinds.
@@ -322,6 +328,9 @@ impl Default for Model {
             restitution: 0.5,
             friction: 0.6,
             limit_force: false,
+            wall_mu_static: None,
+            wall_mu_dynamic: None,
+            wall_friction: None,
         }
     }
 }
@@ -547,6 +556,19 @@ impl Scene {
         }
     }
 
+    /// Friction coefficients (static, dynamic) of the grain-wall contacts: the wall keys, or the
+    /// grains' values where unset (a law with one coefficient uses the first).
+    pub fn wall_friction(&self) -> (f64, f64) {
+        let m = &self.model;
+        match m.kind {
+            ModelKind::Thesis => (m.wall_mu_static.unwrap_or(m.mu_static), m.wall_mu_dynamic.unwrap_or(m.mu_dynamic)),
+            ModelKind::Liggghts => {
+                let mu = m.wall_friction.unwrap_or(m.friction);
+                (mu, mu)
+            }
+        }
+    }
+
     /// The container with every derived size.
     pub fn container(&self) -> Container {
         Container::of(self)
@@ -627,6 +649,22 @@ impl Scene {
                 }
                 positive("model.k_t", m.k_t, "N/m")?;
                 non_negative("model.gamma_t", m.gamma_t, "kg/s")?;
+                if m.wall_friction.is_some() {
+                    return Err(Error::invalid(
+                        "model.wall_friction",
+                        m.wall_friction.unwrap_or_default(),
+                        "only with model.kind = \"liggghts\"; the thesis law takes wall_mu_static, wall_mu_dynamic",
+                    ));
+                }
+                let (ws, wd) = self.wall_friction();
+                non_negative("model.wall_mu_static", ws, "")?;
+                if !(wd >= 0.0 && wd <= ws) {
+                    return Err(Error::invalid(
+                        "model.wall_mu_dynamic",
+                        wd,
+                        &format!("0 <= wall_mu_dynamic <= wall_mu_static = {ws}"),
+                    ));
+                }
             }
             ModelKind::Liggghts => {
                 positive("model.young", m.young, "Pa")?;
@@ -637,6 +675,14 @@ impl Scene {
                     return Err(Error::invalid("model.restitution", m.restitution, "0 < restitution <= 1"));
                 }
                 non_negative("model.friction", m.friction, "")?;
+                if m.wall_mu_static.is_some() || m.wall_mu_dynamic.is_some() {
+                    return Err(Error::invalid(
+                        "model.wall_mu_static",
+                        m.wall_mu_static.or(m.wall_mu_dynamic).unwrap_or_default(),
+                        "only with model.kind = \"thesis\"; the LIGGGHTS law takes wall_friction",
+                    ));
+                }
+                non_negative("model.wall_friction", self.wall_friction().0, "")?;
             }
         }
         let i = &self.integration;
