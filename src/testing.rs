@@ -114,6 +114,21 @@ pub fn head_on<L: ContactLaw>(
     })
 }
 
+/// The restitution coefficient of viscoelastic spheres, Müller & Pöschel, PRE 84, 021302 (2011),
+/// Padé fit in `x = β^{1/2} v^{1/10}` with `β = A (ρ/m*)^{2/5}`, `ρ = E sqrt(R*)` (thesis A, i.e.
+/// Brilliantov's (3/2)A).
+pub fn pade_restitution(x: f64) -> f64 {
+    let num = 1.0 + 1.07232 * x + 0.574198 * x * x + 0.141552 * x.powi(3);
+    let den = 1.0
+        + 1.07232 * x
+        + 1.72765 * x * x
+        + 1.37842 * x.powi(3)
+        + 1.19449 * x.powi(4)
+        + 0.467273 * x.powi(5)
+        + 0.235585 * x.powi(6);
+    num / den
+}
+
 /// A small random packing for property tests: `n` grains of radius `R (1 ± 5 %)` (R = 5 mm,
 /// 8000 kg/m³) on a jittered cubic lattice of spacing `spacing` (m), with random velocities up to
 /// `speed` (m/s) and random spins up to `speed / R` (rad/s), from `seed`.

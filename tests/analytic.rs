@@ -7,7 +7,7 @@ use sablier::contact::{
 };
 use sablier::integrate::{GearCoefficients, Integrator};
 use sablier::stability::{self, HERTZ_DURATION_FACTOR, Limiter};
-use sablier::testing::head_on;
+use sablier::testing::{head_on, pade_restitution};
 
 const R: f64 = 5e-3; // thesis grain radius (m)
 const DENSITY: f64 = 8000.0; // thesis density (kg/m³)
@@ -62,21 +62,6 @@ fn hertz_elastic_collision_matches_closed_form() {
 fn hertz_duration_constant() {
     let c = 2.0 * std::f64::consts::PI.sqrt() * 0.887_263_817_503_075 / 1.068_628_702_119_319;
     assert!((c - HERTZ_DURATION_FACTOR).abs() < 1e-6, "{c}");
-}
-
-/// The restitution coefficient of viscoelastic spheres, Müller & Pöschel, PRE 84, 021302 (2011),
-/// Padé fit in `x = β^{1/2} v^{1/10}` with `β = A (ρ/m*)^{2/5}`, `ρ = E sqrt(R*)` (thesis A, i.e.
-/// Brilliantov's (3/2)A).
-fn pade_restitution(x: f64) -> f64 {
-    let num = 1.0 + 1.07232 * x + 0.574198 * x * x + 0.141552 * x.powi(3);
-    let den = 1.0
-        + 1.07232 * x
-        + 1.72765 * x * x
-        + 1.37842 * x.powi(3)
-        + 1.19449 * x.powi(4)
-        + 0.467273 * x.powi(5)
-        + 0.235585 * x.powi(6);
-    num / den
 }
 
 /// Kuwabara-Kono / Brilliantov damping: restitution against impact speed follows the published

@@ -23,21 +23,13 @@ fn smooth_law() -> ThesisContact {
     }
 }
 
-/// Müller & Pöschel, PRE 84, 021302 (2011): restitution of the viscoelastic Hertz contact, Padé
-/// fit in `x = β^{1/2} v^{1/10}`, `β = A (ρ/m*)^{2/5}`, `ρ = E sqrt(R*)` (as in tests/analytic.rs,
-/// where the simulated sphere follows it within 1 %).
-fn pade_restitution(law: &ThesisContact, r_eff: f64, m_eff: f64, v: f64) -> f64 {
+/// Müller & Pöschel, PRE 84, 021302 (2011): restitution of the viscoelastic Hertz contact at
+/// `x = β^{1/2} v^{1/10}`, `β = A (ρ/m*)^{2/5}`, `ρ = E sqrt(R*)` (tests/analytic.rs checks that the
+/// simulated sphere follows it within 1 %).
+fn restitution_at(law: &ThesisContact, r_eff: f64, m_eff: f64, v: f64) -> f64 {
     let rho = law.e.0 * r_eff.sqrt();
     let x = (law.damping * (rho / m_eff).powf(0.4)).sqrt() * v.powf(0.1);
-    let num = 1.0 + 1.07232 * x + 0.574198 * x * x + 0.141552 * x.powi(3);
-    let den = 1.0
-        + 1.07232 * x
-        + 1.72765 * x * x
-        + 1.37842 * x.powi(3)
-        + 1.19449 * x.powi(4)
-        + 0.467273 * x.powi(5)
-        + 0.235585 * x.powi(6);
-    num / den
+    sablier::testing::pade_restitution(x)
 }
 
 /// A touching dimer (members 2R apart along its axis) tilted by `tilt` (rad) from the horizontal,
@@ -88,7 +80,7 @@ fn dimer_on_end_and_flat_rebounds_like_a_sphere_of_its_share_of_the_mass() {
         let mut w = dropped_dimer(tilt, v, dt);
         let (vel, omega, steps) = bounce(&mut w);
         let e = vel.z / v;
-        let reference = pade_restitution(&law, R, m_eff, v);
+        let reference = restitution_at(&law, R, m_eff, v);
         println!(
             "{name}: e = {e:.6}, Padé {reference:.6} ({steps} steps in contact), |ω| = {:.1e} rad/s",
             omega.norm()
@@ -115,7 +107,7 @@ fn tilted_dimer_rebounds_and_spins_as_the_impulse_calculation_says() {
     let v = 0.1;
     let a = R * tilt.cos();
     let m_star = 1.0 / (1.0 / mass + a * a / i_perp);
-    let e = pade_restitution(&law, R, m_star, v);
+    let e = restitution_at(&law, R, m_star, v);
     let j = m_star * (1.0 + e) * v;
     let (vz, wy) = (-v + j / mass, -j * a / i_perp);
     let mut w = dropped_dimer(tilt, v, 2e-7);

@@ -1,16 +1,17 @@
-//! Bitwise determinism: the same scene and seed give the same bits on 1 and 2 threads
+//! Bitwise determinism: the same scene and seed give the same bits on 1 and 2 threads, for spheres
+//! and for clumps
 //! (contacts are computed into their own slots and summed per grain in a fixed order; the fill
 //! and the reinsertion draw from the scene's seeded generator, serially).
 
 use sablier::run::Run;
-use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene};
+use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, Shape};
 
-fn final_state(threads: usize) -> Vec<u64> {
+fn final_state(threads: usize, shape: Shape) -> Vec<u64> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         // 300 grains, random fill, opened at 4 ms, 80 ms of discharge with reinsertion every 10 ms.
         let scene = Scene {
-            grains: Grains { count: 300, ..Grains::default() },
+            grains: Grains { count: 300, shape, ..Grains::default() },
             geometry: Geometry { orifice_diameter: 0.06, ..Geometry::default() },
             fill: Fill {
                 method: FillMethod::Random,
@@ -42,5 +43,12 @@ fn final_state(threads: usize) -> Vec<u64> {
 
 #[test]
 fn same_bits_on_one_and_two_threads() {
-    assert_eq!(final_state(1), final_state(2));
+    assert_eq!(final_state(1, Shape::Sphere), final_state(2, Shape::Sphere));
+}
+
+/// The same for clumps: members placed from their bodies in parallel, member contacts, the sums
+/// into the bodies per body in member order.
+#[test]
+fn clumps_give_the_same_bits_on_one_and_two_threads() {
+    assert_eq!(final_state(1, Shape::Dimer), final_state(2, Shape::Dimer));
 }

@@ -11,7 +11,7 @@
 //! mass and inertia tensor are given to LIGGGHTS exactly (ours, `mass` and `inertia_tensor` with
 //! `use_density`), so its Monte Carlo estimate does not enter.
 
-use super::liggghts::{Basis, Row, invoke_liggghts};
+use super::liggghts::{Basis, Row, dump_frames, invoke_liggghts};
 use crate::clump::{ClumpTemplate, Clumps};
 use crate::contact::LiggghtsHertzHistory;
 use crate::integrate::{GearCoefficients, Integrator};
@@ -155,8 +155,8 @@ pub fn clump_drop_input(c: &ClumpDropCase) -> Result<String, Error> {
 
 /// The body state in a dump frame: member rows `id x y z vx vy vz wx wy wz`, mass-weighted by the
 /// members' volumes (non-overlapping members: the centre of mass).
-fn body_state(rows: &[[f64; 10]], radii: &[f64]) -> [f64; 9] {
-    let mut order: Vec<&[f64; 10]> = rows.iter().collect();
+fn body_state(rows: &[Vec<f64>], radii: &[f64]) -> [f64; 9] {
+    let mut order: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() >= 10).collect();
     order.sort_by(|a, b| a[0].total_cmp(&b[0]));
     let (mut m, mut x, mut v) = (0.0, Vec3::zeros(), Vec3::zeros());
     for (row, r) in order.iter().zip(radii) {
@@ -168,32 +168,6 @@ fn body_state(rows: &[[f64; 10]], radii: &[f64]) -> [f64; 9] {
     let (x, v) = (x / m, v / m);
     let w = order.first().map_or(Vec3::zeros(), |r| Vec3::new(r[7], r[8], r[9]));
     [x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z]
-}
-
-/// The frames of a LIGGGHTS custom dump: (step, rows).
-fn dump_frames(text: &str) -> Vec<(u64, Vec<[f64; 10]>)> {
-    let mut frames = Vec::new();
-    let mut lines = text.lines().peekable();
-    while let Some(l) = lines.next() {
-        if l.starts_with("ITEM: TIMESTEP") {
-            let step = lines.next().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
-            frames.push((step, Vec::new()));
-        } else if l.starts_with("ITEM: ATOMS") {
-            while let Some(row) = lines.peek() {
-                if row.starts_with("ITEM:") {
-                    break;
-                }
-                let v: Vec<f64> = row.split_whitespace().filter_map(|x| x.parse().ok()).collect();
-                if v.len() >= 10
-                    && let Some(f) = frames.last_mut()
-                {
-                    f.1.push(std::array::from_fn(|k| v[k]));
-                }
-                lines.next();
-            }
-        }
-    }
-    frames
 }
 
 const NAMES: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"];
@@ -429,8 +403,8 @@ pub fn clump_pack_input(c: &ClumpPackCase) -> Result<String, Error> {
 
 /// Bodies from the member rows of a frame (atoms 2k − 1, 2k form body k): centre, velocity, ω and
 /// the axis (from the first member to the second).
-fn dimer_bodies(rows: &[[f64; 10]]) -> Vec<(Vec3, Vec3, Vec3, Vec3)> {
-    let mut sorted: Vec<&[f64; 10]> = rows.iter().collect();
+fn dimer_bodies(rows: &[Vec<f64>]) -> Vec<(Vec3, Vec3, Vec3, Vec3)> {
+    let mut sorted: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() >= 10).collect();
     sorted.sort_by(|a, b| a[0].total_cmp(&b[0]));
     sorted
         .chunks(2)

@@ -387,22 +387,10 @@ pub fn hopper_input(c: &HopperCase, scene: &Scene, dt: f64) -> String {
     x
 }
 
-/// A LIGGGHTS `dump custom` file: its time step and its rows (numbers).
+/// A LIGGGHTS `dump custom` file of one frame: its time step and its rows (numbers).
 fn read_dump(path: &Path) -> Result<(u64, Vec<Vec<f64>>), Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.display().to_string(), source: e })?;
-    let mut lines = text.lines();
-    let mut step = 0;
-    let mut rows = Vec::new();
-    while let Some(l) = lines.next() {
-        if l.starts_with("ITEM: TIMESTEP") {
-            step = lines.next().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
-        } else if l.starts_with("ITEM: ATOMS") {
-            for r in lines.by_ref() {
-                rows.push(r.split_whitespace().filter_map(|v| v.parse().ok()).collect());
-            }
-        }
-    }
-    Ok((step, rows))
+    Ok(super::liggghts::dump_frames(&text).pop().unwrap_or_default())
 }
 
 fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {

@@ -256,6 +256,26 @@ pub(crate) fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error>
     Ok((text, version))
 }
 
+/// The frames of a LIGGGHTS `dump custom` text: each frame's time step and its atom rows (the
+/// numbers of each line).
+pub(crate) fn dump_frames(text: &str) -> Vec<(u64, Vec<Vec<f64>>)> {
+    let mut frames: Vec<(u64, Vec<Vec<f64>>)> = Vec::new();
+    let mut lines = text.lines().peekable();
+    while let Some(l) = lines.next() {
+        if l.starts_with("ITEM: TIMESTEP") {
+            let step = lines.next().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
+            frames.push((step, Vec::new()));
+        } else if l.starts_with("ITEM: ATOMS") {
+            while let Some(row) = lines.next_if(|r| !r.starts_with("ITEM:")) {
+                if let Some(f) = frames.last_mut() {
+                    f.1.push(row.split_whitespace().filter_map(|x| x.parse().ok()).collect());
+                }
+            }
+        }
+    }
+    frames
+}
+
 /// Run a collision case in LIGGGHTS in `workdir` (created); needs `liggghts` on the PATH. Returns
 /// the result and the LIGGGHTS version line.
 pub fn run_liggghts(c: &CollisionCase, workdir: &Path) -> Result<(CollisionResult, String), Error> {
@@ -639,4 +659,23 @@ pub fn compare_incline(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two frames of a `dump custom` text: their steps and rows come back in order, a frame with no
+    /// atoms is empty, the header lines are not rows.
+    #[test]
+    fn dump_frames_reads_every_frame() {
+        let text = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n0\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n0 1\n\
+                    ITEM: ATOMS id x y z\nITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS ff ff ff\n\
+                    -1 1\n-1 1\n0 1\nITEM: ATOMS id x y z\n2 0.5 -0.25 1e-3\n1 1 2 3\n";
+        let frames = dump_frames(text);
+        assert_eq!(frames.len(), 2);
+        assert_eq!((frames[0].0, frames[0].1.len()), (0, 0));
+        assert_eq!(frames[1].0, 5);
+        assert_eq!(frames[1].1, vec![vec![2.0, 0.5, -0.25, 1e-3], vec![1.0, 1.0, 2.0, 3.0]]);
+    }
 }
