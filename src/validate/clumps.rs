@@ -172,12 +172,21 @@ fn body_state(rows: &[Vec<f64>], radii: &[f64]) -> [f64; 9] {
 
 const NAMES: [&str; 9] = ["x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"];
 
-/// Run a case in LIGGGHTS in `workdir`: the starting state (`start_*`) and the samples (`x@k` ...),
-/// and the LIGGGHTS version line.
-pub fn run_liggghts_clump(c: &ClumpDropCase, workdir: &Path) -> Result<(Vec<(String, f64)>, String), Error> {
+/// The atom rows of one dump frame.
+type Rows = Vec<Vec<f64>>;
+
+/// Write `deck` to `workdir/in.case`, run LIGGGHTS there, and read back the member rows of its
+/// step-1 frame (`first.dump`) and of the `traj.dump` frames at `steps`, each holding `members`
+/// rows; and the LIGGGHTS version line.
+fn run_deck(
+    workdir: &Path,
+    deck: &str,
+    members: usize,
+    steps: &[u64],
+) -> Result<(Rows, Vec<Rows>, String), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
     std::fs::create_dir_all(workdir).map_err(io)?;
-    std::fs::write(workdir.join("in.case"), clump_drop_input(c)?).map_err(io)?;
+    std::fs::write(workdir.join("in.case"), deck).map_err(io)?;
     let (text, version) = invoke_liggghts(workdir)?;
     let read = |name: &str| std::fs::read_to_string(workdir.join(name)).map_err(io);
     let fail = |what: String| Error::Io {
@@ -187,23 +196,31 @@ pub fn run_liggghts_clump(c: &ClumpDropCase, workdir: &Path) -> Result<(Vec<(Str
             text.lines().rev().take(3).collect::<Vec<_>>().join(" | ")
         )),
     };
-    let n = c.template.radii.len();
-    let first = dump_frames(&read("first.dump")?);
-    let start = first
-        .iter()
-        .find(|(s, rows)| *s == 1 && rows.len() == n)
-        .ok_or_else(|| fail("no step-1 frame with the clump in first.dump".into()))?;
-    let mut q: Vec<(String, f64)> =
-        NAMES.iter().zip(body_state(&start.1, &c.template.radii)).map(|(k, v)| (format!("start_{k}"), v)).collect();
-    let every = c.steps / SAMPLES;
-    let frames = dump_frames(&read("traj.dump")?);
-    for k in 1..=SAMPLES {
-        let (_, rows) = frames
+    let frame = |frames: &[(u64, Vec<Vec<f64>>)], step: u64, file: &str| {
+        frames
             .iter()
-            .find(|(s, rows)| *s == k * every && rows.len() == n)
-            .ok_or_else(|| fail(format!("no frame at step {} in traj.dump", k * every)))?;
-        for (name, v) in NAMES.iter().zip(body_state(rows, &c.template.radii)) {
-            q.push((format!("{name}@{k}"), v));
+            .find(|(s, rows)| *s == step && rows.len() == members)
+            .map(|f| f.1.clone())
+            .ok_or_else(|| fail(format!("no frame at step {step} with {members} members in {file}")))
+    };
+    let start = frame(&dump_frames(&read("first.dump")?), 1, "first.dump")?;
+    let traj = dump_frames(&read("traj.dump")?);
+    let samples = steps.iter().map(|&s| frame(&traj, s, "traj.dump")).collect::<Result<_, _>>()?;
+    Ok((start, samples, version))
+}
+
+/// Run a case in LIGGGHTS in `workdir`: the starting state (`start_*`) and the samples (`x@k` ...),
+/// and the LIGGGHTS version line.
+pub fn run_liggghts_clump(c: &ClumpDropCase, workdir: &Path) -> Result<(Vec<(String, f64)>, String), Error> {
+    let every = c.steps / SAMPLES;
+    let steps: Vec<u64> = (1..=SAMPLES).map(|k| k * every).collect();
+    let (start, samples, version) = run_deck(workdir, &clump_drop_input(c)?, c.template.radii.len(), &steps)?;
+    let radii = &c.template.radii;
+    let mut q: Vec<(String, f64)> =
+        NAMES.iter().zip(body_state(&start, radii)).map(|(k, v)| (format!("start_{k}"), v)).collect();
+    for (k, rows) in samples.iter().enumerate() {
+        for (name, v) in NAMES.iter().zip(body_state(rows, radii)) {
+            q.push((format!("{name}@{}", k + 1), v));
         }
     }
     Ok((q, version))
@@ -432,25 +449,11 @@ fn pack_quantities(k: u64, centres: &[Vec3], velocities: &[Vec3], axes: &[Vec3],
 /// Run the packing in LIGGGHTS: the starting state (`start_k_*` rows per body: centre, velocity,
 /// ω, axis) and the quantities at the samples.
 pub fn run_liggghts_pack(c: &ClumpPackCase, workdir: &Path) -> Result<(Vec<(String, f64)>, String), Error> {
-    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
-    std::fs::create_dir_all(workdir).map_err(io)?;
-    std::fs::write(workdir.join("in.case"), clump_pack_input(c)?).map_err(io)?;
-    let (text, version) = invoke_liggghts(workdir)?;
-    let read = |name: &str| std::fs::read_to_string(workdir.join(name)).map_err(io);
-    let fail = |what: String| Error::Io {
-        path: workdir.display().to_string(),
-        source: std::io::Error::other(format!(
-            "{what}; LIGGGHTS said: {}",
-            text.lines().rev().take(3).collect::<Vec<_>>().join(" | ")
-        )),
-    };
-    let first = dump_frames(&read("first.dump")?);
-    let start = first
-        .iter()
-        .find(|(s, rows)| *s == 1 && rows.len() == 2 * c.count)
-        .ok_or_else(|| fail(format!("no step-1 frame with {} members in first.dump", 2 * c.count)))?;
+    let every = c.steps / PACK_SAMPLES;
+    let steps: Vec<u64> = (1..=PACK_SAMPLES).map(|k| k * every).collect();
+    let (start, samples, version) = run_deck(workdir, &clump_pack_input(c)?, 2 * c.count, &steps)?;
     let mut q = Vec::new();
-    for (k, (x, v, w, a)) in dimer_bodies(&start.1).iter().enumerate() {
+    for (k, (x, v, w, a)) in dimer_bodies(&start).iter().enumerate() {
         for (name, u) in [("x", x), ("v", v), ("w", w), ("a", a)] {
             for (axis, value) in ["x", "y", "z"].iter().zip(u.iter()) {
                 q.push((format!("start_{k}_{name}{axis}"), *value));
@@ -458,17 +461,11 @@ pub fn run_liggghts_pack(c: &ClumpPackCase, workdir: &Path) -> Result<(Vec<(Stri
         }
     }
     let mass = ClumpTemplate::dimer(PACK_R, 2.0 * PACK_R)?.rigid_body(DENSITY)?.mass;
-    let every = c.steps / PACK_SAMPLES;
-    let frames = dump_frames(&read("traj.dump")?);
-    for k in 1..=PACK_SAMPLES {
-        let (_, rows) = frames
-            .iter()
-            .find(|(s, rows)| *s == k * every && rows.len() == 2 * c.count)
-            .ok_or_else(|| fail(format!("no frame at step {} in traj.dump", k * every)))?;
+    for (k, rows) in samples.iter().enumerate() {
         let b = dimer_bodies(rows);
         let (xs, vs, axes): (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) =
             (b.iter().map(|b| b.0).collect(), b.iter().map(|b| b.1).collect(), b.iter().map(|b| b.3).collect());
-        q.extend(pack_quantities(k, &xs, &vs, &axes, mass));
+        q.extend(pack_quantities(k as u64 + 1, &xs, &vs, &axes, mass));
     }
     Ok((q, version))
 }
