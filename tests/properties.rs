@@ -87,10 +87,19 @@ proptest! {
         let (mut h1, mut h2) = (h0, h0);
         let a = law.force(&g, &mut h1, 1e-6);
         let b = law.force_reference(&g, &mut h2, 1e-6);
-        let scale = a.normal.abs().max(a.tangential.norm()).max(1e-30);
+        // Rounding scales with the terms, not their sum: the normal force is the elastic term plus
+        // the damping term, which can nearly cancel (found: 0.465 N out of terms ~10× larger gave a
+        // relative difference 1.2e-13 of the sum). The elastic term alone: the same contact at rest.
+        let mut h3 = h0;
+        let elastic = law.force_reference(&ContactGeometry { overlap_rate: 0.0, ..g }, &mut h3, 1e-6).normal;
+        let terms = elastic.abs() + (b.normal - elastic).abs();
+        let scale = terms.max(a.tangential.norm()).max(1e-30);
         prop_assert!((a.normal - b.normal).abs() <= 1e-13 * scale, "{} {}", a.normal, b.normal);
         prop_assert!((a.tangential - b.tangential).norm() <= 1e-13 * scale);
-        prop_assert!((h1.spring - h2.spring).norm() <= 1e-13 * h2.spring.norm().max(1e-30));
+        // The spring's rounding scales with the springs going in and out (μ = 0 slides to a zero
+        // spring, whose own norm is no scale).
+        let spring_scale = h2.spring.norm().max(h0.spring.norm() + vt.norm() * 1e-6).max(1e-30);
+        prop_assert!((h1.spring - h2.spring).norm() <= 1e-13 * spring_scale, "{:?} {:?}", h1.spring, h2.spring);
     }
 }
 
