@@ -178,12 +178,7 @@ type Rows = Vec<Vec<f64>>;
 /// Write `deck` to `workdir/in.case`, run LIGGGHTS there, and read back the member rows of its
 /// step-1 frame (`first.dump`) and of the `traj.dump` frames at `steps`, each holding `members`
 /// rows; and the LIGGGHTS version line.
-fn run_deck(
-    workdir: &Path,
-    deck: &str,
-    members: usize,
-    steps: &[u64],
-) -> Result<(Rows, Vec<Rows>, String), Error> {
+fn run_deck(workdir: &Path, deck: &str, members: usize, steps: &[u64]) -> Result<(Rows, Vec<Rows>, String), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
     std::fs::create_dir_all(workdir).map_err(io)?;
     std::fs::write(workdir.join("in.case"), deck).map_err(io)?;
