@@ -1,4 +1,4 @@
-//! Static walls: plane, cone frustum, the orifice edge (a virtual grain), vertical cylinder.
+//! Static walls: plane, disc, cone frustum, the orifice edge (a virtual grain), vertical cylinder.
 //!
 //! Each wall primitive answers two pure queries: [`WallShape::contact`] (overlap and normal of a
 //! sphere touching it) and [`WallShape::gap`] (a lower bound on the surface-to-wall distance, for
@@ -33,11 +33,22 @@ pub enum WallShape {
         /// Unit normal, towards the grains.
         normal: Vec3,
     },
+    /// A horizontal disc at height `z` (m) about the z axis, facing up: a one-sided plane that acts
+    /// only on grains whose centre lies within `radius` (m) of the axis. It closes the orifice of a
+    /// flat-bottomed silo (Θ = 0), where an infinite plate would lie on the floor and push every
+    /// grain twice.
+    Disc {
+        /// Height of the disc (m).
+        z: f64,
+        /// Radius (m).
+        radius: f64,
+    },
     /// The inner surface of a cone frustum with vertex at the origin and axis `+z`: the wall makes
     /// the angle `theta` (rad) with the horizontal, `r = z / tan Θ`, between the orifice radius and
-    /// the top radius (m).
+    /// the top radius (m). At Θ = 0 it is the flat floor z = 0 of a silo, an annulus between the
+    /// two radii (the limit of the formulas below, which hold there unchanged).
     Cone {
-        /// Wall angle to the horizontal Θ (rad), in (0, π/2).
+        /// Wall angle to the horizontal Θ (rad), in [0, π/2).
         theta: f64,
         /// Orifice radius D/2 (m).
         orifice_radius: f64,
@@ -97,16 +108,21 @@ fn radial(p: &Vec3) -> (Vec3, f64) {
 impl WallShape {
     /// The conical hopper of the thesis: a cone frustum of angle `theta` (rad) and orifice
     /// diameter `orifice_diameter` (m) up to `top_radius` (m), its orifice edge as a virtual grain of
-    /// radius `edge_radius` (m), and the plate that closes the orifice.
+    /// radius `edge_radius` (m), and the plate that closes the orifice: an infinite plane through
+    /// the orifice for Θ > 0 (the cone rises above it, so only grains over the orifice reach it),
+    /// the disc of the orifice for the flat floor Θ = 0.
     pub fn hopper(theta: f64, orifice_diameter: f64, top_radius: f64, edge_radius: f64) -> [Wall; 3] {
         let r_o = 0.5 * orifice_diameter;
+        let z_o = r_o * theta.tan();
+        let plate = if theta == 0.0 {
+            WallShape::Disc { z: z_o, radius: r_o }
+        } else {
+            WallShape::Plane { point: Vec3::new(0.0, 0.0, z_o), normal: Vec3::new(0.0, 0.0, 1.0) }
+        };
         [
             Wall::new("cone", WallShape::Cone { theta, orifice_radius: r_o, top_radius }),
             Wall::new("edge", WallShape::OrificeEdge { theta, orifice_radius: r_o, edge_radius }),
-            Wall::new(
-                "plate",
-                WallShape::Plane { point: Vec3::new(0.0, 0.0, r_o * theta.tan()), normal: Vec3::new(0.0, 0.0, 1.0) },
-            ),
+            Wall::new("plate", plate),
         ]
     }
 
@@ -117,6 +133,14 @@ impl WallShape {
             WallShape::Plane { point, normal } => {
                 let s = (c - point).dot(&normal);
                 (s < radius && s > -radius).then(|| WallContact { normal: -normal, overlap: radius - s, r_eff: radius })
+            }
+            WallShape::Disc { z, radius: rd } => {
+                let s = c.z - z;
+                (s < radius && s > -radius && c.x * c.x + c.y * c.y < rd * rd).then(|| WallContact {
+                    normal: -Vec3::z(),
+                    overlap: radius - s,
+                    r_eff: radius,
+                })
             }
             WallShape::Cone { theta, orifice_radius, top_radius } => {
                 let (er, r) = radial(c);
@@ -167,6 +191,15 @@ impl WallShape {
                 let s = (c - point).dot(&normal);
                 if s < -radius { f64::INFINITY } else { s - radius }
             }
+            WallShape::Disc { z, radius: rd } => {
+                let s = c.z - z;
+                if s < -radius {
+                    return f64::INFINITY;
+                }
+                // Beyond the rim, the distance to the rim circle (the disc acts on centres within it).
+                let (_, r) = radial(c);
+                if r < rd { s - radius } else { ((r - rd).powi(2) + s * s).sqrt() - radius }
+            }
             WallShape::Cone { theta, orifice_radius, top_radius } => {
                 let (_, r) = radial(c);
                 let (sin, cos) = theta.sin_cos();
@@ -199,5 +232,28 @@ impl WallShape {
                 ((rc - r).powi(2) + dz * dz).sqrt() - radius
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The disc of a flat-bottomed silo's orifice pushes a grain resting on it up with the overlap
+    /// of a plane, and ignores a grain of the same height beside the orifice, which the floor (the
+    /// cone at Θ = 0) carries alone: no grain is pushed twice.
+    #[test]
+    fn flat_floor_and_disc_share_the_bottom() {
+        let [floor, _edge, plate] = WallShape::hopper(0.0, 0.06, 0.1, 2.5e-3);
+        assert!(matches!(plate.shape, WallShape::Disc { .. }));
+        let r = 5e-3;
+        let over = Vec3::new(0.01, 0.01, r - 1e-5);
+        let beside = Vec3::new(0.05, 0.0, r - 1e-5);
+        let c = plate.shape.contact(&over, r).expect("on the disc");
+        assert!((c.overlap - 1e-5).abs() < 1e-15 && c.normal == -Vec3::z());
+        assert!(floor.shape.contact(&over, r).is_none());
+        assert!(plate.shape.contact(&beside, r).is_none());
+        let c = floor.shape.contact(&beside, r).expect("on the floor");
+        assert!((c.overlap - 1e-5).abs() < 1e-15 && (c.normal + Vec3::z()).norm() < 1e-15);
     }
 }

@@ -41,6 +41,9 @@ fn analyze_small_stored_run() {
             assert!(run.join("analysis").join(f).exists(), "missing {f}");
         }
     }
+    // Every profile window of the fits lies below the free-surface crop: the centre window at
+    // ρ = z must, or the grains landing from the reinsertion enter v_c.
+    assert!(s.fit_range.1 + Options::default().profile_window <= s.z_crop + 1e-12, "{:?} vs {}", s.fit_range, s.z_crop);
     let r3 = |x: f64| format!("{x:.3}");
     let exp = |f: Option<sablier::measure::fit::PowerLaw>| {
         f.map_or("none".into(), |f| format!("{:.3} ± {:.3}", f.exponent, f.exponent_error))

@@ -129,6 +129,29 @@ proptest! {
         let p = random_packing(n, spacing, 0.0, seed);
         prop_assert_eq!(build_pairs(&p, skin), brute_force_pairs(&p, skin));
     }
+
+    /// Every wall's `gap` is a lower bound on the distance to contact, which the wall candidate
+    /// lists rely on: a sphere whose gap is g > 0 touches nothing after any move shorter than g.
+    /// Shapes: the hopper and the flat-bottomed silo (cone at Θ = 60° and Θ = 0, orifice edge,
+    /// plate or disc), a cylinder and an inclined plane, in a 20 cm box around the orifice.
+    #[test]
+    fn wall_gap_is_a_lower_bound_on_contact(
+        c in vec3(0.1), dir in vec3(1.0), frac in 0.0..1.0f64, radius in 1e-3..8e-3f64, flat in any::<bool>()
+    ) {
+        let theta = if flat { 0.0 } else { 60f64.to_radians() };
+        let mut shapes: Vec<WallShape> =
+            WallShape::hopper(theta, 0.04, 0.08, 2.5e-3).iter().map(|w| w.shape).collect();
+        shapes.push(WallShape::Cylinder { radius: 0.08, z_min: 0.02, z_max: 0.3 });
+        shapes.push(WallShape::Plane { point: Vec3::new(0.0, 0.0, -0.01), normal: Vec3::new(0.3, 0.0, 1.0).normalize() });
+        prop_assume!(dir.norm() > 1e-3);
+        for shape in shapes {
+            let g = shape.gap(&c, radius);
+            if g > 0.0 {
+                let moved = c + dir.normalize() * (frac * g * 0.999);
+                prop_assert!(shape.contact(&moved, radius).is_none(), "{shape:?}: gap {g} at {c:?}, contact at {moved:?}");
+            }
+        }
+    }
 }
 
 /// A dense random packing (overlaps up to ~5 % of R) with spins, no gravity, no walls.

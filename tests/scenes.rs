@@ -5,7 +5,9 @@ use rand::SeedableRng;
 use sablier::contact::ThesisContact;
 use sablier::io::checkpoint::{self, AnyRun};
 use sablier::run::{Phase, Run};
-use sablier::scene::{Container, Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, reinsert};
+use sablier::scene::{
+    Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Law, Output, Scene, reinsert,
+};
 use sablier::{Error, Vec3};
 
 /// A small, fast scene: 150 grains dropped by random fill into a wide-orifice hopper (D = 12R),
@@ -147,6 +149,43 @@ fn steady_discharge_keeps_grain_count() {
     assert_eq!(out, run.reinserted + below);
 }
 
+/// A flat-bottomed silo (Θ = 0) discharges through its orifice only: while it runs, no grain lies
+/// just below the floor (z in (−3R, −R)) farther from the axis than the orifice radius plus R (a
+/// grain leaving through the hole drifts less than that in the 2R it takes to get there; one
+/// pushed through the floor would be anywhere), no grain escapes, and grains leave and come back.
+#[test]
+fn flat_bottomed_silo_discharges_through_the_orifice_only() {
+    let mut scene = small_scene();
+    scene.geometry = Geometry {
+        kind: GeometryKind::Silo,
+        theta_deg: 0.0,
+        orifice_diameter: 0.05,
+        top_radius: Some(0.05),
+        height: Some(0.1),
+        ..Geometry::default()
+    };
+    scene.fill.settle_max_time = 0.05;
+    scene.fill.settle_min_time = 0.04;
+    let mut run = thesis_run(scene);
+    let r = run.scene.grains.radius;
+    let r_o = run.container.orifice_radius;
+    let mut steps = 0;
+    while !run.finished() {
+        run.step().unwrap();
+        steps += 1;
+        if steps % 100 == 0 {
+            for x in &run.world.particles.position {
+                if x.z < -r && x.z > -3.0 * r {
+                    let rad = x.x.hypot(x.y);
+                    assert!(rad < r_o + r, "grain at r = {rad} m just below the floor, t = {}", run.world.time);
+                }
+            }
+        }
+    }
+    let out = run.outflow.as_ref().unwrap().total();
+    assert!(out > 20 && run.reinserted > 0, "discharged {out}, reinserted {}", run.reinserted);
+}
+
 fn error_of(scene: Scene) -> String {
     match scene.validate() {
         Err(e) => e.to_string(),
@@ -204,6 +243,17 @@ fn bad_inputs_name_the_key() {
     s.grains.shape = sablier::scene::Shape::Dimer;
     s.integration.integrator = sablier::scene::IntegratorKind::Verlet;
     assert!(error_of(s).contains("`integration.integrator`"));
+    // Θ = 0 is a flat-bottomed silo; a hopper needs a cone.
+    let mut s = base();
+    s.geometry.theta_deg = 0.0;
+    assert!(error_of(s).contains("`geometry.theta_deg`: 0 (allowed: an angle in (0, 90) degrees)"));
+    let mut s = base();
+    s.geometry.kind = GeometryKind::Silo;
+    s.geometry.theta_deg = -5.0;
+    assert!(
+        error_of(s)
+            .contains("`geometry.theta_deg`: -5 (allowed: an angle in [0, 90) degrees (0: a flat-bottomed silo)")
+    );
     let mut s = base();
     s.grains.shape = sablier::scene::Shape::Clump;
     assert!(error_of(s).contains("`grains.members`: none"));

@@ -15,6 +15,7 @@ use crate::measure::pdf::{self, Tail};
 use crate::measure::profiles::Profiles;
 use crate::measure::spectrum;
 use crate::measure::wallforce::{AZIMUTHS, WallForces};
+use crate::measure::wallpath::{Segment, WallPath};
 use crate::scene::Scene;
 use crate::{Error, Vec3};
 use std::fmt::Write as _;
@@ -52,6 +53,8 @@ pub struct Summary {
     pub wall_exponent: Option<fit::PowerLaw>,
     /// ρ range of the fits (m).
     pub fit_range: (f64, f64),
+    /// Height of the free-surface crop (m): the field and the profile windows stay below it.
+    pub z_crop: f64,
     /// Smallest and largest I_LMF over the fit range.
     pub i_lmf_range: (f64, f64),
     /// I_MF over the fit range.
@@ -133,18 +136,22 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let c = scene.container();
     let r = scene.grains.radius;
     let d = scene.geometry.orifice_diameter;
-    let theta = c.theta;
-    let rho0 = d / (2.0 * theta.cos());
+    let path = WallPath::of(&c);
+    let rho0 = path.rho0();
     let walls =
         std::fs::read_to_string(dir.join("walls.csv")).map_err(|e| crate::io::io_err(&dir.join("walls.csv"), e))?;
-    let cone = walls
-        .lines()
-        .skip(1)
-        .find_map(|l| {
+    // Wall index of the cone and, for a silo, of the cylinder (a hopper's guard is no wall of the study).
+    let wall_index = |name: &str| {
+        walls.lines().skip(1).find_map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            (f.get(2) == Some(&"cone")).then(|| f[0].parse::<f64>().ok()).flatten()
+            (f.get(1) == Some(&name)).then(|| f[0].parse::<f64>().ok()).flatten()
         })
-        .unwrap_or(0.0);
+    };
+    let cone = wall_index("cone").unwrap_or(0.0);
+    let cylinder = match c.kind {
+        crate::scene::GeometryKind::Silo => wall_index("cylinder"),
+        crate::scene::GeometryKind::Hopper => None,
+    };
     let index = read_index(&dir.join("snapshots").join("index.csv"))?;
     let first_open = index.iter().find(|e| e.phase == "discharging").map(|e| e.time).ok_or_else(|| {
         Error::invalid(
@@ -185,11 +192,14 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
         z_crop = z_crop.min(lowest);
     }
     let z_crop = z_crop - 4.0 * r;
-    let rho_top = z_crop / theta.sin();
+    // The wall point at the crop's height: the profiles and the wall bins end there. The centre
+    // windows end at the crop itself (ρ = z on the axis), so a profile point needs both ρ ≤ z_crop
+    // and ρ ≤ rho_top (less the window) to lie wholly below the free surface.
+    let (rho_top, rho_star_top) = path.at_height(z_crop);
 
     let mut field = VelocityField::new(opt.field_cell, c.top_radius, c.z_orifice - 4.0 * r, z_crop);
-    let mut prof = Profiles::new(theta, opt.profile_window, opt.profile_step, rho_top);
-    let mut wf = WallForces::new(theta, d, opt.wall_bin, rho_top - rho0);
+    let mut prof = Profiles::new(path, opt.profile_window, opt.profile_step, rho_top.max(z_crop));
+    let mut wf = WallForces::new(path, opt.wall_bin, rho_star_top);
     // Trajectories (thesis Fig. 29): the last 0.15 s of the window.
     let t_last = chosen[chosen.len() - 1].time;
     let mut recent: Vec<(Vec<u32>, Vec<Vec3>)> = Vec::new();
@@ -209,8 +219,21 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
         let wall = column(&names, &cols, "wall", &p)?.to_vec();
         let pts = vectors(&names, &cols, ["px_m", "py_m", "pz_m"], &p)?;
         let frc = vectors(&names, &cols, ["fx_N", "fy_N", "fz_N"], &p)?;
-        let keep: Vec<usize> = (0..wall.len()).filter(|&k| wall[k] == cone).collect();
-        wf.add(&keep.iter().map(|&k| pts[k]).collect::<Vec<_>>(), &keep.iter().map(|&k| frc[k]).collect::<Vec<_>>());
+        let segment = |w: f64| {
+            if w == cone {
+                Some(Segment::Cone)
+            } else if Some(w) == cylinder {
+                Some(Segment::Cylinder)
+            } else {
+                None
+            }
+        };
+        let keep: Vec<(usize, Segment)> = (0..wall.len()).filter_map(|k| segment(wall[k]).map(|s| (k, s))).collect();
+        wf.add(
+            &keep.iter().map(|&(k, _)| pts[k]).collect::<Vec<_>>(),
+            &keep.iter().map(|&(k, _)| frc[k]).collect::<Vec<_>>(),
+            &keep.iter().map(|&(_, s)| s).collect::<Vec<_>>(),
+        );
     }
 
     let out = dir.join("analysis");
@@ -237,7 +260,8 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     // 2. Profiles, I_LMF, fits, I_MF.
     let pts = prof.points();
     let lo = rho0 + 2.0 * r;
-    let valid = |rho: f64| rho >= lo && rho <= rho_top - opt.profile_window;
+    let hi = rho_top.min(z_crop) - opt.profile_window;
+    let valid = |rho: f64| rho >= lo && rho <= hi;
     let mut s = String::from("rho_m,rho_star_m,v_c_m_s,v_c_err_m_s,n_c,v_w_m_s,v_w_err_m_s,n_w,i_lmf,i_lmf_err\n");
     for p in &pts {
         let _ = writeln!(
@@ -263,7 +287,6 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let ilmf: Vec<f64> = fitted.iter().map(|p| p.i_lmf).filter(|x| x.is_finite()).collect();
     let i_lmf_range =
         (ilmf.iter().cloned().fold(f64::INFINITY, f64::min), ilmf.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
-    let hi = rho_top - opt.profile_window;
     let i_mf = prof.mass_flow_index(lo, hi);
     let mut s = String::from("profile,exponent,exponent_error,prefactor,r2,rho_min_m,rho_max_m\n");
     for (name, f) in [("centre", centre), ("wall", wall_fit)] {
@@ -655,7 +678,7 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let get = |q: &str| summary_value(dir, q);
     let mut rep = format!(
         "# Analysis of the run `{}`\n\nScene `{}`: {} grains, Θ = {}°, D = {:.1} R, k_t = {} N/m ({:?} law). Steady window \
-         {:.3}-{:.3} s: {} snapshots every {} s. Free surface cropped at z = {:.4} m (ρ = {:.4} m along the wall).\n\n",
+         {:.3}-{:.3} s: {} snapshots every {} s. Free surface cropped at z = {:.4} m (ρ = {:.4} m at the wall). {}\n\n",
         dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()),
         scene.name,
         scene.grains.count,
@@ -668,7 +691,18 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
         chosen.len(),
         dt,
         z_crop,
-        rho_top
+        rho_top,
+        match c.kind {
+            crate::scene::GeometryKind::Hopper => "The wall is the cone.".to_string(),
+            crate::scene::GeometryKind::Silo => format!(
+                "The wall is the {} (ρ* from 0 to {:.4} m) and then the cylinder of radius {:.4} m; on the cylinder ρ is \
+                 the distance √(R_c² + z²) of the wall point from the cone vertex and ρ* the length along the wall from \
+                 the orifice edge.",
+                if c.theta == 0.0 { "flat floor" } else { "cone" },
+                path.at_height(c.z_cone_top).1,
+                c.top_radius
+            ),
+        }
     );
     rep += "## Discharge rate\n\n";
     match (get("steady_mass_rate"), get("steady_mass_rate_error"), get("beverloo_mass_rate")) {
@@ -746,6 +780,7 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
         centre_exponent: centre,
         wall_exponent: wall_fit,
         fit_range: (lo, hi),
+        z_crop,
         i_lmf_range,
         i_mf,
         alpha_plateau,

@@ -54,6 +54,7 @@ impl RunWriter {
             for (k, w) in run.world.walls.iter().enumerate() {
                 let kind = match w.shape {
                     WallShape::Plane { .. } => "plane",
+                    WallShape::Disc { .. } => "disc",
                     WallShape::Cone { .. } => "cone",
                     WallShape::OrificeEdge { .. } => "orifice_edge",
                     WallShape::Cylinder { .. } => "cylinder",

@@ -7,7 +7,8 @@
 //! - [`wallforce`]: normal forces on the wall: time series on bins and rings (thesis 6.1-6.2);
 //! - [`spectrum`]: power spectra and the 1/f^α exponent (thesis 6.1);
 //! - [`pdf`]: force distributions and the tail classifier (thesis 6.2);
-//! - [`fit`]: least-squares lines and power laws.
+//! - [`fit`]: least-squares lines and power laws;
+//! - [`wallpath`]: the wall line of a hopper or silo along which the wall profiles and bins run.
 
 pub mod discharge;
 pub mod field;
@@ -16,3 +17,4 @@ pub mod pdf;
 pub mod profiles;
 pub mod spectrum;
 pub mod wallforce;
+pub mod wallpath;

@@ -4,9 +4,10 @@
 //! ρ is the distance from the cone vertex (thesis Fig. 11). The centre profile v_c(ρ) averages
 //! the speed of the grains within a square window of side `window` (thesis 6 mm) centred on the
 //! axis at height z = ρ: r < window/2 and |z − ρ| < window/2. The wall profile v_w(ρ) uses windows
-//! with sides parallel and perpendicular to the wall: along-wall coordinate t = r cos Θ + z sin Θ
-//! (the distance from the vertex along the wall) within window/2 of ρ, and distance from the wall
-//! s = z cos Θ − r sin Θ in [0, window]. The windows are evaluated every `step` (thesis 2 mm), so
+//! with sides parallel and perpendicular to the wall: the distance of the grain's foot on the wall
+//! from the vertex within window/2 of ρ, and the distance from the wall s in [0, window]. On a cone
+//! the foot's distance is t = r cos Θ + z sin Θ and s = z cos Θ − r sin Θ (thesis 5.2); on a silo's
+//! cylinder they are √(R_c² + z²) and R_c − r ([`WallPath`]). The windows are evaluated every `step` (thesis 2 mm), so
 //! neighbouring windows overlap as in the velocity field. Means are over grains and snapshots;
 //! error bars are standard errors of 10 block means over consecutive snapshots (block averaging).
 //!
@@ -15,13 +16,14 @@
 //! as the ratio of the grain-weighted mean speeds of the wall and centre windows over a stated range
 //! of ρ.
 
+use super::wallpath::WallPath;
 use crate::Vec3;
 
 /// Per-snapshot sums of the centre and wall windows.
 #[derive(Clone, Debug)]
 pub struct Profiles {
-    /// Wall angle Θ (rad).
-    pub theta: f64,
+    /// The wall along which v_w is taken.
+    pub path: WallPath,
     /// Window side (m).
     pub window: f64,
     /// Distance between window centres along ρ (m).
@@ -56,9 +58,9 @@ pub struct ProfilePoint {
 }
 
 impl Profiles {
-    /// Profiles up to ρ = `rho_max` (m).
-    pub fn new(theta: f64, window: f64, step: f64, rho_max: f64) -> Self {
-        Self { theta, window, step, bins: (rho_max / step).ceil() as usize, frames: Vec::new() }
+    /// Profiles along `path` up to ρ = `rho_max` (m).
+    pub fn new(path: WallPath, window: f64, step: f64, rho_max: f64) -> Self {
+        Self { path, window, step, bins: (rho_max / step).ceil() as usize, frames: Vec::new() }
     }
 
     /// Windows (indices) whose centre lies within `window/2` of `coordinate`.
@@ -71,7 +73,6 @@ impl Profiles {
 
     /// Add one snapshot: grain centres (m) and velocities (m/s).
     pub fn add(&mut self, positions: &[Vec3], velocities: &[Vec3]) {
-        let (sin, cos) = self.theta.sin_cos();
         let mut centre = vec![(0.0, 0u32); self.bins];
         let mut wall = vec![(0.0, 0u32); self.bins];
         for (p, v) in positions.iter().zip(velocities) {
@@ -83,9 +84,9 @@ impl Profiles {
                     centre[k].1 += 1;
                 }
             }
-            let s = p.z * cos - r * sin;
-            if (0.0..=self.window).contains(&s) {
-                for k in self.windows(r * cos + p.z * sin) {
+            let foot = self.path.foot(r, p.z);
+            if (0.0..=self.window).contains(&foot.s) {
+                for k in self.windows(foot.rho) {
                     wall[k].0 += speed;
                     wall[k].1 += 1;
                 }
@@ -183,7 +184,7 @@ mod tests {
         let theta = 60f64.to_radians();
         let (sin, cos) = theta.sin_cos();
         let law = |rho: f64| 0.5 * (rho / 0.05).powf(-2.0);
-        let mut prof = Profiles::new(theta, 0.006, 0.002, 0.2);
+        let mut prof = Profiles::new(WallPath::hopper(theta, 0.02), 0.006, 0.002, 0.2);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
         for _ in 0..20 {
             let mut pos = Vec::new();
@@ -221,7 +222,7 @@ mod tests {
     /// windows centred at 9, 11 and 13 mm (indices 4, 5, 6) only.
     #[test]
     fn window_membership_by_hand() {
-        let p = Profiles::new(1.0, 0.006, 0.002, 0.1);
+        let p = Profiles::new(WallPath::hopper(1.0, 0.02), 0.006, 0.002, 0.1);
         assert_eq!(p.windows(0.0101), 4..7);
         assert_eq!(p.windows(0.0), 0..2);
     }

@@ -179,12 +179,16 @@ impl Container {
     }
 
     /// Why a grain of `radius` (m) at `p` (m) has left the container through a wall, if it has:
-    /// its centre is more than a radius beyond the cone or the cylinder.
+    /// its centre is more than a radius beyond the cone or the cylinder (or, for a flat bottom,
+    /// two radii below the floor away from the orifice).
     pub fn escaped(&self, p: &Vec3, radius: f64) -> Option<&'static str> {
         let r = (p.x * p.x + p.y * p.y).sqrt();
         let (sin, cos) = self.theta.sin_cos();
         if p.z > self.z_orifice + radius && p.z < self.z_cone_top && -r * sin + p.z * cos < -radius {
             return Some("through the cone wall");
+        }
+        if self.theta == 0.0 && p.z < self.z_orifice - 2.0 * radius && r > self.orifice_radius + 2.0 * radius {
+            return Some("through the floor");
         }
         if r > self.top_radius + 2.0 * radius && p.z >= self.z_cone_top {
             return Some(match self.kind {

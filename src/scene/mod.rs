@@ -102,7 +102,8 @@ pub enum Shape {
 pub struct Geometry {
     /// `"hopper"` or `"silo"`.
     pub kind: GeometryKind,
-    /// Wall angle of the cone to the horizontal Θ (degrees); thesis 60.
+    /// Wall angle of the cone to the horizontal Θ (degrees); thesis 60. A hopper needs Θ in
+    /// (0, 90); a silo takes Θ = 0 too, a flat bottom with the orifice in its centre.
     pub theta_deg: f64,
     /// Orifice diameter D (m); thesis 8R = 0.04.
     pub orifice_diameter: f64,
@@ -610,8 +611,18 @@ impl Scene {
         }
         self.validate_shape()?;
         let geo = &self.geometry;
-        if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) {
-            return Err(Error::invalid("geometry.theta_deg", geo.theta_deg, "an angle in (0, 90) degrees"));
+        match geo.kind {
+            GeometryKind::Hopper if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) => {
+                return Err(Error::invalid("geometry.theta_deg", geo.theta_deg, "an angle in (0, 90) degrees"));
+            }
+            GeometryKind::Silo if !(geo.theta_deg >= 0.0 && geo.theta_deg < 90.0) => {
+                return Err(Error::invalid(
+                    "geometry.theta_deg",
+                    geo.theta_deg,
+                    "an angle in [0, 90) degrees (0: a flat-bottomed silo)",
+                ));
+            }
+            _ => {}
         }
         positive("geometry.orifice_diameter", geo.orifice_diameter, "m")?;
         if let Some(r) = geo.top_radius {

@@ -29,6 +29,7 @@
 use crate::contact::LiggghtsHertzHistory;
 use crate::measure::fit;
 use crate::measure::profiles::{ProfilePoint, Profiles};
+use crate::measure::wallpath::WallPath;
 use crate::run::Run;
 use crate::scene::{Container, Scene};
 use crate::{Error, Particles, Vec3, World};
@@ -624,7 +625,7 @@ pub fn quantities(c: &HopperCase, rec: &HopperRecord) -> Result<HopperQuantities
     let rho_top = k.z_cone_top;
     let steady: Vec<&Frame> = rec.discharge.iter().filter(|f| f.time >= t_open + TRANSIENT - 1e-9).collect();
     let profiles_of = |frames: &[&Frame]| {
-        let mut prof = Profiles::new(k.theta, 6e-3, 2e-3, rho_top);
+        let mut prof = Profiles::new(WallPath::of(&k), 6e-3, 2e-3, rho_top);
         for f in frames {
             let keep: Vec<usize> = (0..f.id.len()).filter(|&i| f.position[i].z > k.z_orifice).collect();
             let pos: Vec<Vec3> = keep.iter().map(|&i| f.position[i]).collect();
