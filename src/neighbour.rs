@@ -36,6 +36,10 @@ pub struct NeighbourList {
     pub incidence: Vec<u32>,
     /// For grain `p`, its wall slots are `wall_start[p]..wall_start[p+1]`.
     pub wall_start: Vec<u32>,
+    /// For grain `p`, the pair slots with `p` as `i` are `pair_start[p]..pair_start[p+1]` (the
+    /// pairs are sorted). Derived from `pairs`, so not serialised: see [`Self::ensure_pair_start`].
+    #[serde(skip)]
+    pub pair_start: Vec<u32>,
     /// Positions at the last build (m).
     reference: Vec<Vec3>,
     /// Number of builds so far.
@@ -81,6 +85,22 @@ impl NeighbourList {
         }
         let half2 = 0.25 * self.skin * self.skin;
         particles.position.par_iter().zip(self.reference.par_iter()).any(|(p, r)| (p - r).norm_squared() > half2)
+    }
+
+    /// Derive [`Self::pair_start`] for `n` grains from the sorted pairs, unless it is there already
+    /// (it is rebuilt with the lists; after a checkpoint is read it is missing).
+    pub fn ensure_pair_start(&mut self, n: usize) {
+        if self.pair_start.len() == n + 1 {
+            return;
+        }
+        self.pair_start.clear();
+        self.pair_start.resize(n + 1, 0);
+        for p in &self.pairs {
+            self.pair_start[p[0] as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.pair_start[k + 1] += self.pair_start[k];
+        }
     }
 
     /// Forget the contact history of grain index `g` (it was moved, e.g. reinserted) and mark the
@@ -246,6 +266,8 @@ impl NeighbourList {
                 count[g] += 1;
             }
         }
+        self.pair_start.clear();
+        self.ensure_pair_start(n);
         self.reference = particles.position.clone();
         self.builds += 1;
         self.stale = false;

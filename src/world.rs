@@ -19,6 +19,14 @@ use crate::{Error, Particles, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// What a pair slot keeps after the first pass of a force evaluation: the force on `i` (N; `j`
+/// receives its opposite, and the contact output reports it) and the torque on `j` (N m).
+#[derive(Clone, Copy, Debug, Default)]
+struct PairOut {
+    force: Vec3,
+    torque_j: Vec3,
+}
+
 /// What one contact slot contributes: force on `i` and the torques on `i` and `j` (world frame).
 #[derive(Clone, Copy, Debug, Default)]
 struct SlotOut {
@@ -93,7 +101,7 @@ pub struct World<L: ContactLaw> {
     /// grain indices then change, the ids do not). Off by default; scene runs turn it on.
     pub sort_grains: bool,
     #[serde(skip)]
-    pair_out: Vec<SlotOut>,
+    pair_out: Vec<PairOut>,
     #[serde(skip)]
     wall_out: Vec<SlotOut>,
     #[serde(skip)]
@@ -525,33 +533,27 @@ fn pair_contact<L: ContactLaw>(
     SlotOut { force: cf.on_i(&normal), torque_i: arm * lever_i, torque_j: arm * lever_j }
 }
 
-/// The contact between grain `i` and a static wall, if any; resets the history when apart.
+/// The contact between a grain (its packed view) and a static wall, if any; resets the history
+/// when apart.
 #[inline]
-fn wall_contact<L: ContactLaw>(
-    law: &L,
-    p: &Particles,
-    i: usize,
-    wall: &Wall,
-    hist: &mut TangentialHistory,
-    dt: f64,
-) -> SlotOut {
-    let contact = if wall.enabled { wall.shape.contact(&p.position[i], p.radius[i]) } else { None };
+fn wall_contact<L: ContactLaw>(law: &L, a: &GrainView, wall: &Wall, hist: &mut TangentialHistory, dt: f64) -> SlotOut {
+    let contact = if wall.enabled { wall.shape.contact(&a.x, a.r) } else { None };
     let Some(c) = contact else {
         if L::HAS_HISTORY {
             *hist = TangentialHistory::NEW;
         }
         return SlotOut::default();
     };
-    let lever = p.radius[i] - 0.5 * c.overlap;
+    let lever = a.r - 0.5 * c.overlap;
     let zero = Vec3::zeros();
-    let (rate, vt) = relative_kinematics(&c.normal, lever, 0.0, &p.velocity[i], &zero, &p.omega[i], &zero);
+    let (rate, vt) = relative_kinematics(&c.normal, lever, 0.0, &a.v, &zero, &a.w, &zero);
     let g = ContactGeometry {
         normal: c.normal,
         overlap: c.overlap,
         overlap_rate: rate,
         tangential_velocity: vt,
         r_eff: c.r_eff,
-        m_eff: p.mass[i],
+        m_eff: a.m,
     };
     let cf = law.force(&g, hist, dt);
     SlotOut { force: cf.on_i(&c.normal), torque_i: c.normal.cross(&cf.tangential) * lever, torque_j: zero }
@@ -559,13 +561,99 @@ fn wall_contact<L: ContactLaw>(
 
 /// The per-slot buffers of a force evaluation.
 struct Scratch<'a> {
-    pair_out: &'a mut Vec<SlotOut>,
+    pair_out: &'a mut Vec<PairOut>,
     wall_out: &'a mut Vec<SlotOut>,
     views: &'a mut Vec<GrainView>,
 }
 
+/// Grains per leaf of the parallel split of the force evaluation (a leaf is one task).
+const GRAIN_LEAF: usize = 256;
+
+/// What the per-grain pass reads.
+struct Ctx<'a, L> {
+    law: &'a L,
+    wall_law: &'a L,
+    dt: f64,
+    views: &'a [GrainView],
+    walls: &'a [Wall],
+    pairs: &'a [[u32; 2]],
+    pair_start: &'a [u32],
+    wall_pairs: &'a [[u32; 2]],
+    wall_start: &'a [u32],
+}
+
+/// The slots and grains of a range of grains `a..b`: their pair slots (those with the grain as
+/// `i`), their wall slots, and their force and torque.
+struct Slots<'a> {
+    pair_history: &'a mut [TangentialHistory],
+    pair_out: &'a mut [PairOut],
+    wall_history: &'a mut [TangentialHistory],
+    wall_out: &'a mut [SlotOut],
+    force: &'a mut [Vec3],
+    torque: &'a mut [Vec3],
+}
+
+impl<'a> Slots<'a> {
+    /// Split at grain `m` (relative `gm`), pair slot `pm` and wall slot `wm` (relative).
+    fn split(self, gm: usize, pm: usize, wm: usize) -> (Slots<'a>, Slots<'a>) {
+        let (ph0, ph1) = self.pair_history.split_at_mut(pm);
+        let (po0, po1) = self.pair_out.split_at_mut(pm);
+        let (wh0, wh1) = self.wall_history.split_at_mut(wm);
+        let (wo0, wo1) = self.wall_out.split_at_mut(wm);
+        let (f0, f1) = self.force.split_at_mut(gm);
+        let (t0, t1) = self.torque.split_at_mut(gm);
+        (
+            Slots { pair_history: ph0, pair_out: po0, wall_history: wh0, wall_out: wo0, force: f0, torque: t0 },
+            Slots { pair_history: ph1, pair_out: po1, wall_history: wh1, wall_out: wo1, force: f1, torque: t1 },
+        )
+    }
+}
+
+/// First pass, for grains `a..b` (split in halves with `rayon::join` down to [`GRAIN_LEAF`]):
+/// each grain evaluates its own pair slots (those where it is `i`) and its wall slots, sums their
+/// force and torque on it in slot order, pairs first, into its `force` and `torque`, and leaves in
+/// each pair slot what the other grain `j` receives. Every grain's sum is the same whatever the
+/// split, so the bits do not depend on the number of threads.
+fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+    let (ps, ws) = (c.pair_start, c.wall_start);
+    if b - a > GRAIN_LEAF {
+        let m = a + (b - a) / 2;
+        let (lo, hi) = s.split(m - a, (ps[m] - ps[a]) as usize, (ws[m] - ws[a]) as usize);
+        rayon::join(|| own_contacts(c, a, m, lo), || own_contacts(c, m, b, hi));
+        return;
+    }
+    let (p0, w0) = (ps[a] as usize, ws[a] as usize);
+    for g in a..b {
+        let mut f = Vec3::zeros();
+        let mut t = Vec3::zeros();
+        for slot in ps[g] as usize..ps[g + 1] as usize {
+            let j = c.pairs[slot][1] as usize;
+            let o = pair_contact(c.law, &c.views[g], &c.views[j], &mut s.pair_history[slot - p0], c.dt);
+            f += o.force;
+            t += o.torque_i;
+            s.pair_out[slot - p0] = PairOut { force: o.force, torque_j: o.torque_j };
+        }
+        for slot in ws[g] as usize..ws[g + 1] as usize {
+            let wall = &c.walls[c.wall_pairs[slot][1] as usize];
+            let o = wall_contact(c.wall_law, &c.views[g], wall, &mut s.wall_history[slot - w0], c.dt);
+            f += o.force;
+            t += o.torque_i;
+            s.wall_out[slot - w0] = o;
+        }
+        s.force[g - a] = f;
+        s.torque[g - a] = t;
+    }
+}
+
 /// Rebuild the neighbour list of the spheres `p` if needed (sorting them by cell when `sort`),
 /// evaluate every contact, and sum forces and torques per sphere into `p.force` and `p.torque`.
+///
+/// Each sphere's total is, in this order of floating-point additions: the contributions it
+/// receives as the second grain `j` of a pair, in slot order, starting from zero; plus the sum of
+/// its own pair slots (as `i`) and wall slots, in slot order (see [`own_contacts`]). On several
+/// threads the first pass computes the own sums in parallel and a second gathers the `j` parts
+/// through the incidence lists; on one thread a single pass adds the `j` parts straight into the
+/// later grains as it goes, which is the same sequence of additions: the same bits.
 #[allow(clippy::too_many_arguments)]
 fn contact_forces<L: ContactLaw>(
     law: &L,
@@ -585,9 +673,11 @@ fn contact_forces<L: ContactLaw>(
             nl.rebuild(p, walls);
         }
     }
+    let n = p.len();
+    nl.ensure_pair_start(n);
     let Scratch { pair_out, wall_out, views } = scratch;
     wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
-    views.resize(p.len(), GrainView::default());
+    views.resize(n, GrainView::default());
     {
         let p = &*p;
         views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
@@ -595,72 +685,61 @@ fn contact_forces<L: ContactLaw>(
         });
     }
     let views = &**views;
-    // One thread and no pair forces to keep: add each pair straight into its two grains. The
-    // pairs come in slot order, so every grain receives its contributions in the order of its
-    // incidence list, as the gather below sums them: the same bits.
-    let direct = rayon::current_num_threads() == 1 && !keep_pair_forces;
-    if direct {
-        pair_out.clear();
-        let Particles { force, torque, .. } = &mut *p;
+    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, .. } = &mut *nl;
+    let Particles { force, torque, .. } = &mut *p;
+    if rayon::current_num_threads() == 1 {
+        if keep_pair_forces {
+            pair_out.resize(pairs.len(), PairOut::default());
+        } else {
+            pair_out.clear();
+        }
         force.iter_mut().for_each(|f| *f = Vec3::zeros());
         torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-        for (pair, hist) in nl.pairs.iter().zip(nl.pair_history.iter_mut()) {
-            let (i, j) = (pair[0] as usize, pair[1] as usize);
-            let o = pair_contact(law, &views[i], &views[j], hist, dt);
-            force[i] += o.force;
-            torque[i] += o.torque_i;
-            force[j] -= o.force;
-            torque[j] += o.torque_j;
-        }
-    } else {
-        pair_out.resize(nl.pairs.len(), SlotOut::default());
-        nl.pairs
-            .par_iter()
-            .zip(nl.pair_history.par_iter_mut())
-            .zip(pair_out.par_iter_mut())
-            .with_min_len(1024)
-            .for_each(|((pair, hist), out)| {
-                *out = pair_contact(law, &views[pair[0] as usize], &views[pair[1] as usize], hist, dt);
-            });
-    }
-    {
-        let p = &*p;
-        nl.wall_pairs
-            .par_iter()
-            .zip(nl.wall_history.par_iter_mut())
-            .zip(wall_out.par_iter_mut())
-            .with_min_len(1024)
-            .for_each(|((pair, hist), out)| {
-                *out = wall_contact(wall_law, p, pair[0] as usize, &walls[pair[1] as usize], hist, dt);
-            });
-    }
-    let (pair_out, wall_out, nl) = (&**pair_out, &**wall_out, &*nl);
-    let Particles { force, torque, .. } = p;
-    if direct {
-        for (pair, o) in nl.wall_pairs.iter().zip(wall_out) {
-            force[pair[0] as usize] += o.force;
-            torque[pair[0] as usize] += o.torque_i;
+        for g in 0..n {
+            let mut f = Vec3::zeros();
+            let mut t = Vec3::zeros();
+            for slot in pair_start[g] as usize..pair_start[g + 1] as usize {
+                let j = pairs[slot][1] as usize;
+                let o = pair_contact(law, &views[g], &views[j], &mut pair_history[slot], dt);
+                f += o.force;
+                t += o.torque_i;
+                force[j] -= o.force;
+                torque[j] += o.torque_j;
+                if keep_pair_forces {
+                    pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
+                }
+            }
+            for slot in wall_start[g] as usize..wall_start[g + 1] as usize {
+                let wall = &walls[wall_pairs[slot][1] as usize];
+                let o = wall_contact(wall_law, &views[g], wall, &mut wall_history[slot], dt);
+                f += o.force;
+                t += o.torque_i;
+                wall_out[slot] = o;
+            }
+            force[g] += f;
+            torque[g] += t;
         }
         return;
     }
+    pair_out.resize(pairs.len(), PairOut::default());
+    let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
+    let slots = Slots { pair_history, pair_out, wall_history, wall_out, force, torque };
+    own_contacts(&ctx, 0, n, slots);
+    let (pair_out, nl) = (&**pair_out, &*nl);
     force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(g, (f, t))| {
         let mut fsum = Vec3::zeros();
         let mut tsum = Vec3::zeros();
+        // The slots where g is j come first in its incidence list (their i is lower, so their
+        // slots are), then those where it is i: stop at the first of those.
         for &code in &nl.incidence[nl.incidence_start[g] as usize..nl.incidence_start[g + 1] as usize] {
-            let o = &pair_out[(code >> 1) as usize];
             if code & 1 == 0 {
-                fsum += o.force;
-                tsum += o.torque_i;
-            } else {
-                fsum -= o.force;
-                tsum += o.torque_j;
+                break;
             }
+            let o = &pair_out[(code >> 1) as usize];
+            fsum -= o.force;
+            tsum += o.torque_j;
         }
-        for o in &wall_out[nl.wall_start[g] as usize..nl.wall_start[g + 1] as usize] {
-            fsum += o.force;
-            tsum += o.torque_i;
-        }
-        *f = fsum;
-        *t = tsum;
+        *f = fsum + *f;
+        *t = tsum + *t;
     });
 }

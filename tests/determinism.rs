@@ -1,5 +1,5 @@
-//! Bitwise determinism: the same scene and seed give the same bits on 1 and 2 threads, for spheres
-//! and for clumps
+//! Bitwise determinism: the same scene and seed give the same bits on 1, 2 and 3 threads, for
+//! spheres and for clumps
 //! (contacts are computed into their own slots and summed per grain in a fixed order; the fill
 //! and the reinsertion draw from the scene's seeded generator, serially).
 
@@ -41,14 +41,21 @@ fn final_state(threads: usize, shape: Shape) -> Vec<u64> {
     })
 }
 
+/// One thread takes the single-pass path of the force evaluation, two and three the two-pass
+/// parallel one (split into leaves of 256 grains, so 300 grains make two leaves, the dimers' 600
+/// members four).
 #[test]
 fn same_bits_on_one_and_two_threads() {
-    assert_eq!(final_state(1, Shape::Sphere), final_state(2, Shape::Sphere));
+    let one = final_state(1, Shape::Sphere);
+    assert_eq!(one, final_state(2, Shape::Sphere));
+    assert_eq!(one, final_state(3, Shape::Sphere));
 }
 
 /// The same for clumps: members placed from their bodies in parallel, member contacts, the sums
 /// into the bodies per body in member order.
 #[test]
 fn clumps_give_the_same_bits_on_one_and_two_threads() {
-    assert_eq!(final_state(1, Shape::Dimer), final_state(2, Shape::Dimer));
+    let one = final_state(1, Shape::Dimer);
+    assert_eq!(one, final_state(2, Shape::Dimer));
+    assert_eq!(one, final_state(3, Shape::Dimer));
 }
