@@ -573,3 +573,178 @@ pub fn long_rigid_body(steps: u64) -> Result<LongRun, Error> {
         norm_error,
     })
 }
+
+/// One run of the hopper work-precision sweep ([`hopper_accuracy`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HopperPoint {
+    /// `"gear5"` or `"verlet"`.
+    pub integrator: &'static str,
+    /// Time step (s).
+    pub dt: f64,
+    /// `dt` over the integrator's own stability limit (the advice, [`crate::stability`]).
+    pub dt_over_limit: f64,
+    /// Steps run (fill, settling and discharge).
+    pub steps: u64,
+    /// Wall time of the run (s).
+    pub wall_seconds: f64,
+    /// Steady discharge rate and its block-averaged standard error (kg/s); NaN if it diverged.
+    pub rate: f64,
+    /// See `rate`.
+    pub rate_error: f64,
+    /// Centre speed v_c (m/s) and its standard error per profile window (thesis 5.2); windows
+    /// with fewer than 100 grain samples are NaN.
+    pub v_c: Vec<(f64, f64, f64)>,
+    /// Why the run stopped early, if it did (a divergence).
+    pub failure: Option<String>,
+}
+
+/// The hopper work-precision sweep: the built-in scene (2,000 grains, Θ = 60°, D = 8R, thesis law;
+/// 0.3 s settling at most, `discharge` s of discharge after a 0.15 s transient, reinsertion) run in
+/// full for each (integrator, dt / its own limit) of `cases`, the same seed each time. Returns the
+/// discharge rate, v_c(ρ) every 2 mm (6 mm windows, every 5 ms of the steady discharge) and the wall
+/// time of each run. `progress` is called after each run.
+pub fn hopper_accuracy(
+    cases: &[(crate::scene::IntegratorKind, f64)],
+    discharge: f64,
+    mut progress: impl FnMut(&HopperPoint),
+) -> Result<Vec<HopperPoint>, Error> {
+    use crate::measure::profiles::Profiles;
+    use crate::measure::wallpath::WallPath;
+    use crate::run::{Phase, Run};
+    let mut out = Vec::new();
+    for &(kind, factor) in cases {
+        let mut scene = Scene::default_small();
+        scene.discharge.duration = discharge;
+        scene.integration.integrator = kind;
+        scene.output.snapshot_interval = 0.0;
+        scene.output.vtk_interval = 0.0;
+        scene.output.checkpoint_interval = 0.0;
+        let limit = scene.advice()?.limit;
+        let dt = factor * limit;
+        let Law::Thesis(law) = scene.law() else { unreachable!("the built-in scene has the thesis law") };
+        let start = Instant::now();
+        let mut run = Run::new(scene, law, dt)?;
+        let c = run.container.clone();
+        let r = run.scene.grains.radius;
+        let mut prof = Profiles::new(WallPath::of(&c), 6e-3, 2e-3, c.z_cone_top);
+        let every = (0.005 / dt).round().max(1.0) as u64;
+        let mut failure = None;
+        while !run.finished() {
+            if let Err(e) = run.step() {
+                failure = Some(e.to_string());
+                break;
+            }
+            let steady = run
+                .open_step
+                .is_some_and(|s| (run.world.step_count - s) as f64 * dt >= run.scene.discharge.transient - 1e-12);
+            if run.phase == Phase::Discharging && steady && run.world.step_count % every == 0 {
+                let p = &run.world.particles;
+                let keep: Vec<usize> = (0..p.len()).filter(|&i| p.position[i].z > c.z_orifice).collect();
+                prof.add(
+                    &keep.iter().map(|&i| p.position[i]).collect::<Vec<_>>(),
+                    &keep.iter().map(|&i| p.velocity[i]).collect::<Vec<_>>(),
+                );
+            }
+        }
+        let wall_seconds = start.elapsed().as_secs_f64();
+        let (rate, rate_error) = match (failure.is_none(), run.steady_rate()) {
+            (true, Some(s)) => (s.mass_rate, s.mass_rate_error),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let lo = c.orifice_radius / c.theta.cos() + 2.0 * r;
+        let v_c = prof
+            .points()
+            .into_iter()
+            .filter(|q| q.rho >= lo)
+            .map(|q| if q.n_c >= 100 { (q.rho, q.v_c, q.v_c_err) } else { (q.rho, f64::NAN, f64::NAN) })
+            .collect();
+        let point = HopperPoint {
+            integrator: match kind {
+                crate::scene::IntegratorKind::Verlet => "verlet",
+                _ => "gear5",
+            },
+            dt,
+            dt_over_limit: factor,
+            steps: run.world.step_count,
+            wall_seconds,
+            rate,
+            rate_error,
+            v_c,
+            failure,
+        };
+        progress(&point);
+        out.push(point);
+    }
+    Ok(out)
+}
+
+/// The difference of `a`'s centre profile from `reference`'s over the windows both have: the mean
+/// of |v_c − v_c,ref| / v_c,ref, and the mean of the combined standard error over v_c,ref (the
+/// noise that difference is to be read against), and the number of windows.
+pub fn profile_difference(a: &HopperPoint, reference: &HopperPoint) -> (f64, f64, usize) {
+    let (mut dev, mut noise, mut n) = (0.0, 0.0, 0usize);
+    for (p, q) in a.v_c.iter().zip(&reference.v_c) {
+        if p.1.is_finite() && q.1.is_finite() && q.1 > 0.0 && (p.0 - q.0).abs() < 1e-9 {
+            dev += (p.1 - q.1).abs() / q.1;
+            noise += p.2.hypot(q.2) / q.1;
+            n += 1;
+        }
+    }
+    if n == 0 { (f64::NAN, f64::NAN, 0) } else { (dev / n as f64, noise / n as f64, n) }
+}
+
+/// Rebuilding the neighbour list only when the skin is used up against rebuilding it at every
+/// step ([`skip_rebuild`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkipRebuild {
+    /// Grain-steps per second rebuilding every step.
+    pub every_step: f64,
+    /// Grain-steps per second rebuilding when a grain has moved half the skin.
+    pub when_needed: f64,
+    /// Rebuilds in the second variant over its steps.
+    pub rebuilds: u64,
+    /// Steps run per variant.
+    pub steps: u64,
+    /// Whether the final positions and velocities are bitwise equal.
+    pub identical: bool,
+}
+
+/// The packed box of `grains` (unsorted, so the grain order is the same in both) run `steps` steps
+/// per round, 3 alternating rounds, rebuilding the neighbour list at every step and only when
+/// needed. Candidates that do not touch add zero force, so the results are the same bits.
+pub fn skip_rebuild(grains: usize, steps: u64) -> Result<SkipRebuild, Error> {
+    let mut base = packed_world(grains)?;
+    base.sort_grains = false;
+    base.neighbours.stale = true;
+    base.step()?;
+    let mut worlds = [base.clone(), base];
+    let builds0 = worlds[1].neighbours.builds;
+    let mut t = [0.0; 2];
+    for _ in 0..3 {
+        for (k, w) in worlds.iter_mut().enumerate() {
+            let start = Instant::now();
+            rayon::scope(|_| -> Result<(), Error> {
+                for _ in 0..steps {
+                    if k == 0 {
+                        w.neighbours.stale = true;
+                    }
+                    w.step()?;
+                }
+                Ok(())
+            })?;
+            t[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    let bits = |w: &World<ThesisContact>| -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    let work = 3.0 * steps as f64 * grains as f64;
+    Ok(SkipRebuild {
+        every_step: work / t[0],
+        when_needed: work / t[1],
+        rebuilds: worlds[1].neighbours.builds - builds0,
+        steps: 3 * steps,
+        identical: bits(&worlds[0]) == bits(&worlds[1]),
+    })
+}

@@ -136,6 +136,13 @@ enum BenchKind {
     Stability,
     /// Work-precision: collision errors against the cost of a simulated second, per integrator and dt.
     Accuracy,
+    /// Work-precision on the built-in hopper: discharge rate and v_c(ρ) against wall time for
+    /// Gear-5 and velocity Verlet at several dt, against Gear-5 at its advised dt (half its limit).
+    AccuracyHopper {
+        /// Discharge duration of each run (s), after a 0.15 s transient.
+        #[arg(long, default_value_t = 0.6)]
+        discharge: f64,
+    },
     /// Work skipped when a scene does not need it: spheres integrate no quaternions (saving, and
     /// the same bits).
     Skip {
@@ -171,6 +178,7 @@ fn main() {
             BenchKind::Sizes { grain_steps } => bench_sizes(grain_steps),
             BenchKind::Stability => bench_stability(),
             BenchKind::Accuracy => bench_accuracy(),
+            BenchKind::AccuracyHopper { discharge } => bench_accuracy_hopper(discharge),
             BenchKind::Liggghts { grains, steps } => bench_liggghts(grains, steps),
             BenchKind::Skip { grains, steps } => bench_skip(grains, steps),
         },
@@ -666,6 +674,59 @@ fn bench_stability() -> Result<i32, Error> {
     Ok(0)
 }
 
+fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
+    use sablier::scene::IntegratorKind::{Gear5, Verlet};
+    if !(discharge > 0.2 && discharge.is_finite()) {
+        return Err(Error::invalid("--discharge", discharge, "a duration > 0.2 s"));
+    }
+    println!(
+        "bench accuracy-hopper: built-in hopper (2,000 grains, Θ = 60°, D = 8R, thesis law), {discharge} s of discharge per run, \
+         same seed; reference Gear-5 at half its limit (the advised dt) ({})",
+        machine()
+    );
+    let cases =
+        [(Gear5, 0.5), (Gear5, 1.0), (Gear5, 2.0), (Verlet, 1.0), (Verlet, 0.5), (Verlet, 0.25), (Verlet, 0.125)];
+    let points = sablier::bench::hopper_accuracy(&cases, discharge, |p| {
+        eprintln!(
+            "  {} dt {:.3e} s: {} steps in {:.0} s, rate {:.4} ± {:.4} kg/s{}",
+            p.integrator,
+            p.dt,
+            p.steps,
+            p.wall_seconds,
+            p.rate,
+            p.rate_error,
+            p.failure.as_ref().map_or(String::new(), |f| format!(" (stopped: {f})"))
+        )
+    })?;
+    let reference = &points[0];
+    println!(
+        "| integrator | dt (s) | dt / own limit | wall s | rate (kg/s) | (W − W_ref)/W_ref | |W − W_ref| / σ | mean |Δv_c|/v_c | its noise | windows |\n\
+         |---|---|---|---|---|---|---|---|---|---|"
+    );
+    for p in &points {
+        let (dev, noise, n) = sablier::bench::profile_difference(p, reference);
+        let sigma = p.rate_error.hypot(reference.rate_error);
+        println!(
+            "| {} | {:.3e} | {} | {:.0} | {:.4} ± {:.4} | {:+.4} | {:.2} | {:.4} | {:.4} | {n} |",
+            p.integrator,
+            p.dt,
+            p.dt_over_limit,
+            p.wall_seconds,
+            p.rate,
+            p.rate_error,
+            (p.rate - reference.rate) / reference.rate,
+            (p.rate - reference.rate).abs() / sigma,
+            dev,
+            noise
+        );
+    }
+    println!(
+        "\nThe reference row compares with itself (0 by construction). Each run is its own realisation of a chaotic flow: a \
+         difference within about 2 σ (rate) or within its noise (v_c) is no evidence of a time-step error."
+    );
+    Ok(0)
+}
+
 fn bench_accuracy() -> Result<i32, Error> {
     use sablier::bench::{Model, accuracy, cheapest};
     println!(
@@ -750,6 +811,16 @@ fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         100.0 * (1.0 - s.with / s.without),
         s.position_difference,
         s.spin_difference
+    );
+    let r = sablier::bench::skip_rebuild(grains, steps)?;
+    println!(
+        "| neighbour rebuilds only when a grain has moved half the skin ({} rebuilds in {} steps) against every step | {:.3e} | {:.3e} | {:.0} % | {} | |",
+        r.rebuilds,
+        r.steps,
+        r.every_step,
+        r.when_needed,
+        100.0 * (1.0 - r.every_step / r.when_needed),
+        if r.identical { "0 (same bits)" } else { "differs" }
     );
     Ok(0)
 }

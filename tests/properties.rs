@@ -318,6 +318,40 @@ fn reordering_grains_does_not_change_the_physics_with_walls() {
     assert!(worst < 1e-12, "{worst}");
 }
 
+/// The neighbour list is rebuilt only when some grain has moved half the skin. Rebuilding at every
+/// step instead must give the same bits: 64 grains falling with friction into the hopper walls
+/// under gravity (contacts opening and closing, wall contacts), 20,000 steps. The extra candidates
+/// touch nothing and add zero force; a contact that formed between two rebuilds without being a
+/// candidate (a skin rule too loose), or a spring lost at a rebuild, would change the bits.
+#[test]
+fn rebuilding_the_neighbour_list_every_step_changes_nothing() {
+    use sablier::walls::WallShape;
+    let mut p = random_packing(64, 1.2e-2, 0.1, 9);
+    for x in p.position.iter_mut() {
+        *x += Vec3::new(-0.02, -0.02, 0.04);
+    }
+    let walls = WallShape::hopper(60f64.to_radians(), 0.04, 0.2, 2.5e-3).to_vec();
+    let mut a = World::new(p, walls, STIFF, Vec3::new(0.0, 0.0, -10.0), 1e-6, GEAR, 1e-3).unwrap();
+    let mut b = a.clone();
+    for _ in 0..20_000 {
+        a.step().unwrap();
+        b.neighbours.stale = true;
+        b.step().unwrap();
+    }
+    assert!(a.contact_count() > 0 && !a.wall_contacts().is_empty(), "the test must exercise contacts");
+    assert!(
+        a.neighbours.builds < b.neighbours.builds / 100,
+        "{} vs {} builds",
+        a.neighbours.builds,
+        b.neighbours.builds
+    );
+    let bits = |w: &World<ThesisContact>| -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    assert!(bits(&a) == bits(&b), "rebuilding every step changed the result");
+}
+
 /// Removing grains (those that left through the orifice) must not disturb the others: a packing
 /// with 16 isolated grains interleaved in its index order, run with and without removing them at
 /// step 500. The isolated grains touch nothing, so the two runs must agree to rounding (the same
