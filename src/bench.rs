@@ -591,9 +591,12 @@ pub struct HopperPoint {
     pub rate: f64,
     /// See `rate`.
     pub rate_error: f64,
-    /// Centre speed v_c (m/s) and its standard error per profile window (thesis 5.2); windows
-    /// with fewer than 100 grain samples are NaN.
+    /// (ρ (m), centre speed v_c (m/s), its standard error) per profile window (thesis 5.2);
+    /// windows with fewer than 20 grain samples are NaN (the centre windows hold about one grain
+    /// per snapshot in this small hopper).
     pub v_c: Vec<(f64, f64, f64)>,
+    /// The same for the wall speed v_w.
+    pub v_w: Vec<(f64, f64, f64)>,
     /// Why the run stopped early, if it did (a divergence).
     pub failure: Option<String>,
 }
@@ -652,11 +655,14 @@ pub fn hopper_accuracy(
             _ => (f64::NAN, f64::NAN),
         };
         let lo = c.orifice_radius / c.theta.cos() + 2.0 * r;
-        let v_c = prof
-            .points()
-            .into_iter()
-            .filter(|q| q.rho >= lo)
-            .map(|q| if q.n_c >= 100 { (q.rho, q.v_c, q.v_c_err) } else { (q.rho, f64::NAN, f64::NAN) })
+        let points: Vec<_> = prof.points().into_iter().filter(|q| q.rho >= lo).collect();
+        let v_c = points
+            .iter()
+            .map(|q| if q.n_c >= 20 { (q.rho, q.v_c, q.v_c_err) } else { (q.rho, f64::NAN, f64::NAN) })
+            .collect();
+        let v_w = points
+            .iter()
+            .map(|q| if q.n_w >= 20 { (q.rho, q.v_w, q.v_w_err) } else { (q.rho, f64::NAN, f64::NAN) })
             .collect();
         let point = HopperPoint {
             integrator: match kind {
@@ -670,6 +676,7 @@ pub fn hopper_accuracy(
             rate,
             rate_error,
             v_c,
+            v_w,
             failure,
         };
         progress(&point);
@@ -678,12 +685,13 @@ pub fn hopper_accuracy(
     Ok(out)
 }
 
-/// The difference of `a`'s centre profile from `reference`'s over the windows both have: the mean
-/// of |v_c − v_c,ref| / v_c,ref, and the mean of the combined standard error over v_c,ref (the
-/// noise that difference is to be read against), and the number of windows.
-pub fn profile_difference(a: &HopperPoint, reference: &HopperPoint) -> (f64, f64, usize) {
+/// The difference of profile `a` (ρ, v, error per window, as [`HopperPoint::v_c`]) from
+/// `reference` over the windows both have: the mean of |v − v_ref| / v_ref, the mean of the combined
+/// standard error over v_ref (the noise that difference is to be read against), and the number of
+/// windows.
+pub fn profile_difference(a: &[(f64, f64, f64)], reference: &[(f64, f64, f64)]) -> (f64, f64, usize) {
     let (mut dev, mut noise, mut n) = (0.0, 0.0, 0usize);
-    for (p, q) in a.v_c.iter().zip(&reference.v_c) {
+    for (p, q) in a.iter().zip(reference) {
         if p.1.is_finite() && q.1.is_finite() && q.1 > 0.0 && (p.0 - q.0).abs() < 1e-9 {
             dev += (p.1 - q.1).abs() / q.1;
             noise += p.2.hypot(q.2) / q.1;

@@ -700,14 +700,15 @@ fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
     })?;
     let reference = &points[0];
     println!(
-        "| integrator | dt (s) | dt / own limit | wall s | rate (kg/s) | (W − W_ref)/W_ref | |W − W_ref| / σ | mean |Δv_c|/v_c | its noise | windows |\n\
-         |---|---|---|---|---|---|---|---|---|---|"
+        "| integrator | dt (s) | dt / own limit | wall s | rate (kg/s) | (W − W_ref)/W_ref | |W − W_ref| / σ | mean |Δv_c|/v_c | its noise | windows | mean |Δv_w|/v_w | its noise | windows |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for p in &points {
-        let (dev, noise, n) = sablier::bench::profile_difference(p, reference);
+        let (dev, noise, n) = sablier::bench::profile_difference(&p.v_c, &reference.v_c);
+        let (dev_w, noise_w, n_w) = sablier::bench::profile_difference(&p.v_w, &reference.v_w);
         let sigma = p.rate_error.hypot(reference.rate_error);
         println!(
-            "| {} | {:.3e} | {} | {:.0} | {:.4} ± {:.4} | {:+.4} | {:.2} | {:.4} | {:.4} | {n} |",
+            "| {} | {:.3e} | {} | {:.0} | {:.4} ± {:.4} | {:+.4} | {:.2} | {:.4} | {:.4} | {n} | {dev_w:.4} | {noise_w:.4} | {n_w} |",
             p.integrator,
             p.dt,
             p.dt_over_limit,
