@@ -624,24 +624,49 @@ fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
     }
     let (p0, w0) = (ps[a] as usize, ws[a] as usize);
     for g in a..b {
-        let mut f = Vec3::zeros();
-        let mut t = Vec3::zeros();
-        for slot in ps[g] as usize..ps[g + 1] as usize {
-            let j = c.pairs[slot][1] as usize;
-            let o = pair_contact(c.law, &c.views[g], &c.views[j], &mut s.pair_history[slot - p0], c.dt);
-            f += o.force;
-            t += o.torque_i;
-            s.pair_out[slot - p0] = PairOut { force: o.force, torque_j: o.torque_j };
-        }
-        for slot in ws[g] as usize..ws[g + 1] as usize {
-            let wall = &c.walls[c.wall_pairs[slot][1] as usize];
-            let o = wall_contact(c.wall_law, &c.views[g], wall, &mut s.wall_history[slot - w0], c.dt);
-            f += o.force;
-            t += o.torque_i;
-            s.wall_out[slot - w0] = o;
-        }
+        let pair_out = &mut *s.pair_out;
+        let (f, t) =
+            c.grain(g, &mut s.pair_history[..], p0, &mut s.wall_history[..], &mut s.wall_out[..], w0, |slot, _, o| {
+                pair_out[slot - p0] = PairOut { force: o.force, torque_j: o.torque_j };
+            });
         s.force[g - a] = f;
         s.torque[g - a] = t;
+    }
+}
+
+impl<L: ContactLaw> Ctx<'_, L> {
+    /// Grain `g`'s own contacts: its pair slots (it is `i`), then its wall slots, in slot order.
+    /// Returns their summed force (N) and torque (N m) on `g`; hands each pair's result with its
+    /// slot and `j` to `pair`. The history and wall-output slices start at slots `p0` and `w0`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn grain(
+        &self,
+        g: usize,
+        pair_history: &mut [TangentialHistory],
+        p0: usize,
+        wall_history: &mut [TangentialHistory],
+        wall_out: &mut [SlotOut],
+        w0: usize,
+        mut pair: impl FnMut(usize, usize, &SlotOut),
+    ) -> (Vec3, Vec3) {
+        let mut f = Vec3::zeros();
+        let mut t = Vec3::zeros();
+        for slot in self.pair_start[g] as usize..self.pair_start[g + 1] as usize {
+            let j = self.pairs[slot][1] as usize;
+            let o = pair_contact(self.law, &self.views[g], &self.views[j], &mut pair_history[slot - p0], self.dt);
+            f += o.force;
+            t += o.torque_i;
+            pair(slot, j, &o);
+        }
+        for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
+            let wall = &self.walls[self.wall_pairs[slot][1] as usize];
+            let o = wall_contact(self.wall_law, &self.views[g], wall, &mut wall_history[slot - w0], self.dt);
+            f += o.force;
+            t += o.torque_i;
+            wall_out[slot - w0] = o;
+        }
+        (f, t)
     }
 }
 
@@ -687,42 +712,29 @@ fn contact_forces<L: ContactLaw>(
     let views = &**views;
     let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, .. } = &mut *nl;
     let Particles { force, torque, .. } = &mut *p;
+    let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
     if rayon::current_num_threads() == 1 {
         if keep_pair_forces {
-            pair_out.resize(pairs.len(), PairOut::default());
+            pair_out.resize(ctx.pairs.len(), PairOut::default());
         } else {
             pair_out.clear();
         }
         force.iter_mut().for_each(|f| *f = Vec3::zeros());
         torque.iter_mut().for_each(|t| *t = Vec3::zeros());
         for g in 0..n {
-            let mut f = Vec3::zeros();
-            let mut t = Vec3::zeros();
-            for slot in pair_start[g] as usize..pair_start[g + 1] as usize {
-                let j = pairs[slot][1] as usize;
-                let o = pair_contact(law, &views[g], &views[j], &mut pair_history[slot], dt);
-                f += o.force;
-                t += o.torque_i;
+            let (f, t) = ctx.grain(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
                 force[j] -= o.force;
                 torque[j] += o.torque_j;
                 if keep_pair_forces {
                     pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
                 }
-            }
-            for slot in wall_start[g] as usize..wall_start[g + 1] as usize {
-                let wall = &walls[wall_pairs[slot][1] as usize];
-                let o = wall_contact(wall_law, &views[g], wall, &mut wall_history[slot], dt);
-                f += o.force;
-                t += o.torque_i;
-                wall_out[slot] = o;
-            }
+            });
             force[g] += f;
             torque[g] += t;
         }
         return;
     }
-    pair_out.resize(pairs.len(), PairOut::default());
-    let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
+    pair_out.resize(ctx.pairs.len(), PairOut::default());
     let slots = Slots { pair_history, pair_out, wall_history, wall_out, force, torque };
     own_contacts(&ctx, 0, n, slots);
     let (pair_out, nl) = (&**pair_out, &*nl);
