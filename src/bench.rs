@@ -756,3 +756,121 @@ pub fn skip_rebuild(grains: usize, steps: u64) -> Result<SkipRebuild, Error> {
         identical: bits(&worlds[0]) == bits(&worlds[1]),
     })
 }
+
+/// A saving measured by [`skip_pair`]: two worlds from one state, one doing the work a scene may
+/// skip and one skipping it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skip {
+    /// Grain-steps per second doing the work.
+    pub doing: f64,
+    /// Grain-steps per second skipping it.
+    pub skipping: f64,
+    /// Steps run per variant.
+    pub steps: u64,
+    /// Whether the final positions, velocities and angular velocities are equal (`==`, which
+    /// takes −0 for +0: adding a zero force can only turn one into the other).
+    pub identical: bool,
+}
+
+/// Run `doing` and `skipping` (two copies of one state) `steps` steps per round, 3 alternating
+/// rounds, on the current thread pool; their throughput and whether they end equal.
+pub fn skip_pair<L: crate::contact::ContactLaw>(
+    mut doing: World<L>,
+    mut skipping: World<L>,
+    steps: u64,
+) -> Result<Skip, Error> {
+    let grains = doing.particles.len();
+    let mut t = [0.0; 2];
+    for _ in 0..3 {
+        for (k, w) in [&mut doing, &mut skipping].into_iter().enumerate() {
+            let start = Instant::now();
+            w.run_steps(steps)?;
+            t[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    let state = |w: &World<L>| -> Vec<f64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).collect()
+    };
+    let work = 3.0 * steps as f64 * grains as f64;
+    Ok(Skip {
+        doing: work / t[0],
+        skipping: work / t[1],
+        steps: 3 * steps,
+        identical: state(&doing) == state(&skipping),
+    })
+}
+
+/// Grains far from every wall test no wall: the wall candidate list (gap below the skin) against
+/// testing every grain against every wall, on the packed box of `grains` (six plane walls).
+pub fn skip_walls(grains: usize, steps: u64) -> Result<Skip, Error> {
+    let skipping = packed_world(grains)?;
+    let mut doing = skipping.clone();
+    doing.neighbours.all_wall_candidates = true;
+    doing.neighbours.stale = true;
+    skip_pair(doing, skipping, steps)
+}
+
+/// Frictionless contacts carry no history: Hertz without friction on the packed box of `grains`,
+/// its history arrays empty (the default for a law without history) against kept and carried
+/// through every rebuild as a law with friction would. The packed box is loosened (grains at 1
+/// m/s) so that the neighbour list is rebuilt often, which is where a history costs.
+pub fn skip_history(grains: usize, steps: u64) -> Result<(Skip, f64), Error> {
+    let (mut p, walls) = packed_box(grains, 1);
+    for v in &mut p.velocity {
+        *v *= 10.0;
+    }
+    let law = crate::contact::HertzFrictionless { e: crate::contact::HertzCoefficient(1e8) };
+    let mut skipping = World::new(p, walls, law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-4)?;
+    skipping.sort_grains = true;
+    skipping.step()?;
+    let mut doing = skipping.clone();
+    doing.neighbours.keep_history = true;
+    doing.neighbours.stale = true;
+    doing.step()?;
+    skipping.neighbours.stale = true;
+    skipping.step()?;
+    let bytes = (doing.heap_bytes() as f64 - skipping.heap_bytes() as f64) / grains as f64;
+    Ok((skip_pair(doing, skipping, steps)?, bytes))
+}
+
+/// Observers not asked for cost nothing: the per-contact forces kept at every step for a
+/// grain-contact output (`output.grain_contacts`) against not kept, on one thread (several
+/// threads keep them anyway, as the second pass of the force sum reads them).
+pub fn skip_pair_forces(grains: usize, steps: u64) -> Result<Skip, Error> {
+    let skipping = packed_world(grains)?;
+    let mut doing = skipping.clone();
+    doing.keep_pair_forces = true;
+    pool(1)?.install(|| skip_pair(doing, skipping, steps))
+}
+
+/// The AVX2 copies of the contact sweeps (same bits) against the SSE2 baseline, on the packed box
+/// of `grains`: `doing` is the baseline, `skipping` the AVX2 copy. `None` without AVX2.
+pub fn skip_avx2(grains: usize, steps: u64) -> Result<Option<Skip>, Error> {
+    crate::world::set_avx2(true);
+    if !crate::world::uses_avx2() {
+        return Ok(None);
+    }
+    let mut worlds = [packed_world(grains)?, packed_world(grains)?];
+    let mut t = [0.0; 2];
+    for _ in 0..3 {
+        for (k, w) in worlds.iter_mut().enumerate() {
+            crate::world::set_avx2(k == 1);
+            let start = Instant::now();
+            w.run_steps(steps)?;
+            t[k] += start.elapsed().as_secs_f64();
+        }
+    }
+    crate::world::set_avx2(true);
+    let bits = |w: &World<ThesisContact>| -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    let work = 3.0 * steps as f64 * grains as f64;
+    Ok(Some(Skip {
+        doing: work / t[0],
+        skipping: work / t[1],
+        steps: 3 * steps,
+        identical: bits(&worlds[0]) == bits(&worlds[1]),
+    }))
+}

@@ -823,6 +823,31 @@ fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         100.0 * (1.0 - r.every_step / r.when_needed),
         if r.identical { "0 (same bits)" } else { "differs" }
     );
+    let same = |s: &sablier::bench::Skip| if s.identical { "0 (equal)" } else { "differs" };
+    let row = |what: String, s: &sablier::bench::Skip| {
+        println!(
+            "| {what} | {:.3e} | {:.3e} | {:.0} % | {} | |",
+            s.doing,
+            s.skipping,
+            100.0 * (1.0 - s.doing / s.skipping),
+            same(s)
+        )
+    };
+    let w = sablier::bench::skip_walls(grains, steps)?;
+    row("wall tests only for grains within the skin of a wall, against every grain with every wall".into(), &w);
+    let (h, bytes) = sablier::bench::skip_history(grains, steps)?;
+    row(
+        format!(
+            "no tangential history for a frictionless law (Hertz, grains at 1 m/s, skin 0.1 mm; {bytes:.0} B per grain less) against kept and carried"
+        ),
+        &h,
+    );
+    let o = sablier::bench::skip_pair_forces(grains, steps)?;
+    row("pair forces not kept when no grain-contact output is asked for (one thread) against kept".into(), &o);
+    match sablier::bench::skip_avx2(grains, steps)? {
+        Some(a) => row("contact sweeps in their AVX2 copy (same operations) against the SSE2 baseline".into(), &a),
+        None => println!("| AVX2 copy of the contact sweeps | (no AVX2 on this processor) | | | | |"),
+    }
     Ok(0)
 }
 

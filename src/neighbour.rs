@@ -46,6 +46,15 @@ pub struct NeighbourList {
     pub builds: u64,
     /// Set when something outside the grains changed (a wall switched): forces a rebuild.
     pub stale: bool,
+    /// Make every (grain, enabled wall) pair a wall candidate, however far: the baseline of
+    /// `sablier bench skip` that shows what the candidate list saves (off by default).
+    #[serde(default)]
+    pub all_wall_candidates: bool,
+    /// Keep and carry the tangential history of the slots. [`crate::World::new`] sets it from the
+    /// law ([`crate::contact::ContactLaw::HAS_HISTORY`]): without it the history arrays stay
+    /// empty and a rebuild carries nothing.
+    #[serde(default = "yes")]
+    pub keep_history: bool,
     /// When not empty, a group number per grain: two grains of one group are never a candidate
     /// pair (the members of one clump, whose group is the clump's id). Removal and reordering
     /// keep it aligned with the grains.
@@ -60,6 +69,10 @@ struct Carry {
     wall_history: Vec<TangentialHistory>,
 }
 
+fn yes() -> bool {
+    true
+}
+
 fn pair_key(ids: &[u32], a: u32, b: u32) -> u64 {
     let (x, y) = (ids[a as usize], ids[b as usize]);
     let (lo, hi) = if x < y { (x, y) } else { (y, x) };
@@ -69,7 +82,7 @@ fn pair_key(ids: &[u32], a: u32, b: u32) -> u64 {
 impl NeighbourList {
     /// An empty list with the given skin (m); the first call to `needs_rebuild` returns true.
     pub fn new(skin: f64) -> Self {
-        Self { skin, stale: true, ..Default::default() }
+        Self { skin, stale: true, keep_history: true, ..Default::default() }
     }
 
     /// Length of the stored reference positions (one per grain after a build).
@@ -84,7 +97,14 @@ impl NeighbourList {
             return true;
         }
         let half2 = 0.25 * self.skin * self.skin;
-        particles.position.par_iter().zip(self.reference.par_iter()).any(|(p, r)| (p - r).norm_squared() > half2)
+        // In chunks without a per-grain early exit: rayon's `any` checks a shared flag per item,
+        // which costs more than the test itself.
+        particles
+            .position
+            .par_chunks(4096)
+            .zip(self.reference.par_chunks(4096))
+            .with_min_len(4)
+            .any(|(c, r)| c.iter().zip(r).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2)))
     }
 
     /// Derive [`Self::pair_start`] for `n` grains from the sorted pairs, unless it is there already
@@ -106,12 +126,12 @@ impl NeighbourList {
     /// Forget the contact history of grain index `g` (it was moved, e.g. reinserted) and mark the
     /// list stale.
     pub fn forget_grain(&mut self, g: usize) {
-        if g + 1 < self.incidence_start.len() {
+        if g + 1 < self.incidence_start.len() && !self.pair_history.is_empty() {
             for k in self.incidence_start[g] as usize..self.incidence_start[g + 1] as usize {
                 self.pair_history[(self.incidence[k] >> 1) as usize] = TangentialHistory::NEW;
             }
         }
-        if g + 1 < self.wall_start.len() {
+        if g + 1 < self.wall_start.len() && !self.wall_history.is_empty() {
             for k in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
                 self.wall_history[k] = TangentialHistory::NEW;
             }
@@ -179,6 +199,18 @@ impl NeighbourList {
     /// convention "first = lower id", so that a pair whose index order flips in a reordering gets
     /// its spring negated, not reversed in effect.
     fn carry(&mut self, particles: &Particles) -> Carry {
+        // Nothing to carry without history, or when it was not kept (the law had none).
+        if !self.keep_history
+            || self.pair_history.len() != self.pairs.len()
+            || self.wall_history.len() != self.wall_pairs.len()
+        {
+            return Carry {
+                pair_keys: Vec::new(),
+                pair_history: Vec::new(),
+                wall_keys: Vec::new(),
+                wall_history: Vec::new(),
+            };
+        }
         let pair_keys: Vec<u64> = self.pairs.iter().map(|p| pair_key(&particles.id, p[0], p[1])).collect();
         let mut pair_history = std::mem::take(&mut self.pair_history);
         for (h, p) in pair_history.iter_mut().zip(&self.pairs) {
@@ -206,23 +238,26 @@ impl NeighbourList {
             self.pairs.retain(|p| group[p[0] as usize] != group[p[1] as usize]);
         }
         // Old keys are sorted when the grain order is unchanged; sort a permutation to be safe.
+        self.pair_history.clear();
         let mut order: Vec<usize> = (0..old_keys.len()).collect();
         order.sort_unstable_by_key(|&k| old_keys[k]);
         let sorted_keys: Vec<u64> = order.iter().map(|&k| old_keys[k]).collect();
-        self.pair_history = self
-            .pairs
-            .iter()
-            .map(|p| match sorted_keys.binary_search(&pair_key(&particles.id, p[0], p[1])) {
-                Ok(pos) => {
-                    let mut h = old_pair_history[order[pos]];
-                    if particles.id[p[0] as usize] > particles.id[p[1] as usize] {
-                        h.spring = -h.spring;
+        if self.keep_history {
+            self.pair_history = self
+                .pairs
+                .iter()
+                .map(|p| match sorted_keys.binary_search(&pair_key(&particles.id, p[0], p[1])) {
+                    Ok(pos) => {
+                        let mut h = old_pair_history[order[pos]];
+                        if particles.id[p[0] as usize] > particles.id[p[1] as usize] {
+                            h.spring = -h.spring;
+                        }
+                        h
                     }
-                    h
-                }
-                Err(_) => TangentialHistory::NEW,
-            })
-            .collect();
+                    Err(_) => TangentialHistory::NEW,
+                })
+                .collect();
+        }
 
         // Wall candidates.
         self.wall_pairs.clear();
@@ -230,7 +265,10 @@ impl NeighbourList {
         self.wall_start.push(0);
         for i in 0..n {
             for (w, wall) in walls.iter().enumerate() {
-                if wall.enabled && wall.shape.gap(&particles.position[i], particles.radius[i]) < self.skin {
+                if wall.enabled
+                    && (self.all_wall_candidates
+                        || wall.shape.gap(&particles.position[i], particles.radius[i]) < self.skin)
+                {
                     self.wall_pairs.push([i as u32, w as u32]);
                 }
             }
@@ -239,14 +277,17 @@ impl NeighbourList {
         let mut worder: Vec<usize> = (0..old_wall_keys.len()).collect();
         worder.sort_unstable_by_key(|&k| old_wall_keys[k]);
         let wsorted: Vec<u64> = worder.iter().map(|&k| old_wall_keys[k]).collect();
-        self.wall_history = self
-            .wall_pairs
-            .iter()
-            .map(|p| match wsorted.binary_search(&(((particles.id[p[0] as usize] as u64) << 32) | p[1] as u64)) {
-                Ok(pos) => old_wall_history[worder[pos]],
-                Err(_) => TangentialHistory::NEW,
-            })
-            .collect();
+        self.wall_history.clear();
+        if self.keep_history {
+            self.wall_history = self
+                .wall_pairs
+                .iter()
+                .map(|p| match wsorted.binary_search(&(((particles.id[p[0] as usize] as u64) << 32) | p[1] as u64)) {
+                    Ok(pos) => old_wall_history[worder[pos]],
+                    Err(_) => TangentialHistory::NEW,
+                })
+                .collect();
+        }
 
         // Incidence lists (counting sort by grain), slots in increasing order per grain.
         let mut count = vec![0u32; n + 1];

@@ -147,6 +147,8 @@ impl<L: ContactLaw> World<L> {
                 ));
             }
         }
+        let mut neighbours = NeighbourList::new(skin);
+        neighbours.keep_history = L::HAS_HISTORY;
         Ok(Self {
             particles,
             walls,
@@ -157,7 +159,7 @@ impl<L: ContactLaw> World<L> {
             time: 0.0,
             step_count: 0,
             integrator,
-            neighbours: NeighbourList::new(skin),
+            neighbours,
             sort_grains: false,
             pair_out: Vec::new(),
             wall_out: Vec::new(),
@@ -261,6 +263,9 @@ impl<L: ContactLaw> World<L> {
     /// neighbours through the contacts; stopping here names the grain where it started.
     fn check_positions(&self) -> Result<(), Error> {
         let p = &self.particles;
+        if all_finite(&p.position) {
+            return Ok(());
+        }
         match (0..p.len()).into_par_iter().find_first(|&i| !p.position[i].iter().all(|x| x.is_finite())) {
             None => Ok(()),
             Some(i) => Err(Error::Diverged {
@@ -275,6 +280,9 @@ impl<L: ContactLaw> World<L> {
 
     fn check_finite(&self) -> Result<(), Error> {
         let p = &self.particles;
+        if all_finite(&p.position) && all_finite(&p.velocity) && all_finite(&p.omega) {
+            return Ok(());
+        }
         let bad = (0..p.len()).into_par_iter().find_first(|&i| {
             !(p.position[i].iter().all(|x| x.is_finite())
                 && p.velocity[i].iter().all(|x| x.is_finite())
@@ -494,6 +502,19 @@ impl<L: ContactLaw> World<L> {
     }
 }
 
+/// Whether every component of `v` is finite. The fast path of the divergence checks: an integer
+/// reduction over the exponent bits in chunks (no per-element early exit: rayon's `find_first`
+/// checks a shared flag per item, which cost a tenth of a one-thread step); the search for the
+/// grain to name runs only when this fails.
+fn all_finite(v: &[Vec3]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    v.par_chunks(4096).with_min_len(4).all(|c| {
+        // A component is infinite or NaN exactly when all its exponent bits are set.
+        c.iter().flat_map(|x| [x.x, x.y, x.z]).fold(0u64, |bad, x| bad | ((x.to_bits() & EXPONENT == EXPONENT) as u64))
+            == 0
+    })
+}
+
 /// The contact between grains `a` and `b` (their packed views), if any; resets the history when
 /// they are apart.
 #[inline(always)]
@@ -596,9 +617,10 @@ struct Slots<'a> {
 impl<'a> Slots<'a> {
     /// Split at grain `m` (relative `gm`), pair slot `pm` and wall slot `wm` (relative).
     fn split(self, gm: usize, pm: usize, wm: usize) -> (Slots<'a>, Slots<'a>) {
-        let (ph0, ph1) = self.pair_history.split_at_mut(pm);
+        // Without history (a law without it) the history slices are empty and stay so.
+        let (ph0, ph1) = self.pair_history.split_at_mut(if self.pair_history.is_empty() { 0 } else { pm });
         let (po0, po1) = self.pair_out.split_at_mut(pm);
-        let (wh0, wh1) = self.wall_history.split_at_mut(wm);
+        let (wh0, wh1) = self.wall_history.split_at_mut(if self.wall_history.is_empty() { 0 } else { wm });
         let (wo0, wo1) = self.wall_out.split_at_mut(wm);
         let (f0, f1) = self.force.split_at_mut(gm);
         let (t0, t1) = self.torque.split_at_mut(gm);
@@ -622,7 +644,13 @@ fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
         rayon::join(|| own_contacts(c, a, m, lo), || own_contacts(c, m, b, hi));
         return;
     }
-    let (p0, w0) = (ps[a] as usize, ws[a] as usize);
+    leaf(c, a, b, s);
+}
+
+/// The grains `a..b` of a leaf of [`own_contacts`], through [`Ctx::grain`].
+#[inline(always)]
+fn leaf_sweep<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+    let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
     for g in a..b {
         let pair_out = &mut *s.pair_out;
         let (f, t) =
@@ -632,6 +660,47 @@ fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
         s.force[g - a] = f;
         s.torque[g - a] = t;
     }
+}
+
+/// [`leaf_sweep`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn leaf_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+    leaf_sweep(c, a, b, s)
+}
+
+/// Whether the contact sweeps may use their AVX2 copies (when the processor has AVX2); on by
+/// default. See [`set_avx2`].
+static AVX2_ALLOWED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Allow (the default) or forbid the AVX2 copies of the contact sweeps, for the whole process.
+/// The copies perform the same IEEE operations as the SSE2 baseline (Rust fuses no multiply-add
+/// unless asked), so results are the same bits either way: the switch exists for the test that
+/// checks this and for `sablier bench skip`, which shows what the copies save.
+pub fn set_avx2(allowed: bool) {
+    AVX2_ALLOWED.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether this process runs the AVX2 copies: allowed and supported by the processor.
+pub fn uses_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        AVX2_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// [`leaf_sweep`], in its AVX2 copy when [`uses_avx2`]: the VEX encoding saves the register
+/// copies of the SSE2 baseline (5 % of a one-thread step on the packed box, `sablier bench skip`).
+fn leaf<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+    #[cfg(target_arch = "x86_64")]
+    if uses_avx2() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        unsafe { leaf_sweep_avx2(c, a, b, s) };
+        return;
+    }
+    leaf_sweep(c, a, b, s)
 }
 
 impl<L: ContactLaw> Ctx<'_, L> {
@@ -652,22 +721,52 @@ impl<L: ContactLaw> Ctx<'_, L> {
     ) -> (Vec3, Vec3) {
         let mut f = Vec3::zeros();
         let mut t = Vec3::zeros();
+        // A law without history gets a scratch slot (never read): its history arrays are empty.
+        let mut none = TangentialHistory::NEW;
         for slot in self.pair_start[g] as usize..self.pair_start[g + 1] as usize {
             let j = self.pairs[slot][1] as usize;
-            let o = pair_contact(self.law, &self.views[g], &self.views[j], &mut pair_history[slot - p0], self.dt);
+            let h = if L::HAS_HISTORY { &mut pair_history[slot - p0] } else { &mut none };
+            let o = pair_contact(self.law, &self.views[g], &self.views[j], h, self.dt);
             f += o.force;
             t += o.torque_i;
             pair(slot, j, &o);
         }
         for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
             let wall = &self.walls[self.wall_pairs[slot][1] as usize];
-            let o = wall_contact(self.wall_law, &self.views[g], wall, &mut wall_history[slot - w0], self.dt);
+            let h = if L::HAS_HISTORY { &mut wall_history[slot - w0] } else { &mut none };
+            let o = wall_contact(self.wall_law, &self.views[g], wall, h, self.dt);
             f += o.force;
             t += o.torque_i;
             wall_out[slot - w0] = o;
         }
         (f, t)
     }
+}
+
+/// The one-thread force evaluation: every grain through [`Ctx::grain`], adding the `j` parts
+/// straight into the later grains (`s` covers all grains and slots; `pair_out` is filled only
+/// when `keep_pair_forces`).
+#[inline(always)]
+fn serial_sweep<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
+    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
+    for g in 0..force.len() {
+        let (f, t) = ctx.grain(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
+            force[j] -= o.force;
+            torque[j] += o.torque_j;
+            if keep_pair_forces {
+                pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
+            }
+        });
+        force[g] += f;
+        torque[g] += t;
+    }
+}
+
+/// [`serial_sweep`] compiled for AVX2 (see [`leaf`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn serial_sweep_avx2<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
+    serial_sweep(ctx, s, keep_pair_forces)
 }
 
 /// Rebuild the neighbour list of the spheres `p` if needed (sorting them by cell when `sort`),
@@ -721,17 +820,14 @@ fn contact_forces<L: ContactLaw>(
         }
         force.iter_mut().for_each(|f| *f = Vec3::zeros());
         torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-        for g in 0..n {
-            let (f, t) = ctx.grain(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
-                force[j] -= o.force;
-                torque[j] += o.torque_j;
-                if keep_pair_forces {
-                    pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
-                }
-            });
-            force[g] += f;
-            torque[g] += t;
+        let s = Slots { pair_history, pair_out, wall_history, wall_out, force, torque };
+        #[cfg(target_arch = "x86_64")]
+        if uses_avx2() {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            unsafe { serial_sweep_avx2(&ctx, s, keep_pair_forces) };
+            return;
         }
+        serial_sweep(&ctx, s, keep_pair_forces);
         return;
     }
     pair_out.resize(ctx.pairs.len(), PairOut::default());

@@ -352,6 +352,93 @@ fn rebuilding_the_neighbour_list_every_step_changes_nothing() {
     assert!(bits(&a) == bits(&b), "rebuilding every step changed the result");
 }
 
+/// The wall candidate list (grains within the skin of a wall) skips the wall tests of the other
+/// grains. Testing every grain against every wall at every step must give the same result: the
+/// 64 falling grains of the test above into the hopper's cone and orifice plate, 20,000 steps.
+/// A candidate rule too tight (a grain reaching a wall between two rebuilds without being a
+/// candidate) would change it. Compared with `==`: a non-touching wall slot adds +0 N, which can
+/// only turn a −0 into +0.
+#[test]
+fn testing_every_wall_for_every_grain_changes_nothing() {
+    use sablier::walls::WallShape;
+    let mut p = random_packing(64, 1.2e-2, 0.1, 9);
+    for x in p.position.iter_mut() {
+        *x += Vec3::new(-0.02, -0.02, 0.04);
+    }
+    let walls = WallShape::hopper(60f64.to_radians(), 0.04, 0.2, 2.5e-3).to_vec();
+    let mut a = World::new(p, walls, STIFF, Vec3::new(0.0, 0.0, -10.0), 1e-6, GEAR, 1e-3).unwrap();
+    let mut b = a.clone();
+    b.neighbours.all_wall_candidates = true;
+    let (mut fewer, mut wall_contacts) = (0usize, 0usize);
+    for _ in 0..20_000 {
+        a.step().unwrap();
+        b.step().unwrap();
+        fewer = fewer.max(b.neighbours.wall_pairs.len() - a.neighbours.wall_pairs.len());
+        wall_contacts = wall_contacts.max(a.wall_contacts().len());
+    }
+    assert!(wall_contacts > 0 && fewer > 0, "the test must exercise wall contacts and skipped wall tests");
+    let state = |w: &World<ThesisContact>| -> Vec<f64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).collect()
+    };
+    assert!(state(&a) == state(&b), "testing every wall changed the result");
+}
+
+/// A law without tangential history (Hertz without friction) keeps no history: its arrays stay
+/// empty through the rebuilds. Keeping and carrying one as a law with friction does must give
+/// the same bits (the law never reads it): 64 grains at 1 m/s in a box of walls, 5,000 steps,
+/// dozens of rebuilds.
+#[test]
+fn a_frictionless_law_carries_no_history_and_loses_nothing() {
+    use sablier::contact::{HertzCoefficient, HertzFrictionless};
+    let (mut p, walls) = sablier::testing::packed_box(64, 2);
+    for v in p.velocity.iter_mut() {
+        *v *= 10.0;
+    }
+    let law = HertzFrictionless { e: HertzCoefficient(1e8) };
+    let mut a = World::new(p, walls, law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-4).unwrap();
+    let mut b = a.clone();
+    b.neighbours.keep_history = true;
+    for _ in 0..5_000 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert!(a.neighbours.builds > 10 && a.contact_count() > 0, "the test must exercise rebuilds and contacts");
+    assert!(a.neighbours.pair_history.is_empty() && a.neighbours.wall_history.is_empty());
+    assert_eq!(b.neighbours.pair_history.len(), b.neighbours.pairs.len());
+    let bits = |w: &World<HertzFrictionless>| -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    assert!(bits(&a) == bits(&b), "the history changed the result");
+}
+
+/// Keeping each pair's force for a grain-contact output (one thread) must not change the
+/// result: the same additions happen in the same order, the forces are only also stored.
+#[test]
+fn keeping_the_pair_forces_changes_nothing() {
+    use sablier::walls::WallShape;
+    let mut p = random_packing(64, 1.2e-2, 0.1, 9);
+    for x in p.position.iter_mut() {
+        *x += Vec3::new(-0.02, -0.02, 0.04);
+    }
+    let walls = WallShape::hopper(60f64.to_radians(), 0.04, 0.2, 2.5e-3).to_vec();
+    let mut a = World::new(p, walls, STIFF, Vec3::new(0.0, 0.0, -10.0), 1e-6, GEAR, 1e-3).unwrap();
+    let mut b = a.clone();
+    b.keep_pair_forces = true;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    pool.install(|| {
+        a.run_steps(20_000).unwrap();
+        b.run_steps(20_000).unwrap();
+    });
+    assert!(!b.grain_contacts().is_empty() && a.grain_contacts().is_empty(), "one keeps the forces, one not");
+    let bits = |w: &World<ThesisContact>| -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    assert!(bits(&a) == bits(&b), "keeping the pair forces changed the result");
+}
+
 /// Removing grains (those that left through the orifice) must not disturb the others: a packing
 /// with 16 isolated grains interleaved in its index order, run with and without removing them at
 /// step 500. The isolated grains touch nothing, so the two runs must agree to rounding (the same
