@@ -805,17 +805,17 @@ fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         machine()
     );
     println!(
-        "| work | grain-steps/s without | with | saving | position difference / travel | spin difference / max spin |\n\
+        "| work a scene may skip | grain-steps/s doing it | skipping it | saving | position difference / travel | spin difference / max spin |\n\
          |---|---|---|---|---|---|\n| quaternions of spheres (Gear-5, eq. 4.7-4.12) | {:.3e} | {:.3e} | {:.0} % | {:.1e} | {:.1e} |",
-        s.without,
         s.with,
+        s.without,
         100.0 * (1.0 - s.with / s.without),
         s.position_difference,
         s.spin_difference
     );
     let r = sablier::bench::skip_rebuild(grains, steps)?;
     println!(
-        "| neighbour rebuilds only when a grain has moved half the skin ({} rebuilds in {} steps) against every step | {:.3e} | {:.3e} | {:.0} % | {} | |",
+        "| neighbour rebuilds at every step, instead of when a grain has moved half the skin ({} rebuilds in {} steps) | {:.3e} | {:.3e} | {:.0} % | {} | |",
         r.rebuilds,
         r.steps,
         r.every_step,
@@ -834,18 +834,18 @@ fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         )
     };
     let w = sablier::bench::skip_walls(grains, steps)?;
-    row("wall tests only for grains within the skin of a wall, against every grain with every wall".into(), &w);
+    row("every grain tested against every wall, instead of those within the skin of one".into(), &w);
     let (h, bytes) = sablier::bench::skip_history(grains, steps)?;
     row(
         format!(
-            "no tangential history for a frictionless law (Hertz, grains at 1 m/s, skin 0.1 mm; {bytes:.0} B per grain less) against kept and carried"
+            "a tangential history kept and carried for a frictionless law (Hertz, grains at 1 m/s, skin 0.1 mm; {bytes:.0} B per grain)"
         ),
         &h,
     );
     let o = sablier::bench::skip_pair_forces(grains, steps)?;
-    row("pair forces not kept when no grain-contact output is asked for (one thread) against kept".into(), &o);
+    row("pair forces kept at every step with no grain-contact output asked for (one thread)".into(), &o);
     match sablier::bench::skip_avx2(grains, steps)? {
-        Some(a) => row("contact sweeps in their AVX2 copy (same operations) against the SSE2 baseline".into(), &a),
+        Some(a) => row("contact sweeps in the SSE2 baseline, instead of their AVX2 copy (same operations)".into(), &a),
         None => println!("| AVX2 copy of the contact sweeps | (no AVX2 on this processor) | | | | |"),
     }
     Ok(0)
