@@ -48,12 +48,14 @@ pub struct NeighbourList {
     pub stale: bool,
     /// Make every (grain, enabled wall) pair a wall candidate, however far: the baseline of
     /// `sablier bench skip` that shows what the candidate list saves (off by default).
-    #[serde(default)]
+    /// Not serialised.
+    #[serde(skip)]
     pub all_wall_candidates: bool,
     /// Keep and carry the tangential history of the slots. [`crate::World::new`] sets it from the
     /// law ([`crate::contact::ContactLaw::HAS_HISTORY`]): without it the history arrays stay
-    /// empty and a rebuild carries nothing.
-    #[serde(default = "yes")]
+    /// empty and a rebuild carries nothing. Not serialised (the checkpoint format stays as it was):
+    /// [`crate::World::restore_scratch`] sets it again from the law.
+    #[serde(skip)]
     pub keep_history: bool,
     /// When not empty, a group number per grain: two grains of one group are never a candidate
     /// pair (the members of one clump, whose group is the clump's id). Removal and reordering
@@ -67,10 +69,6 @@ struct Carry {
     pair_history: Vec<TangentialHistory>,
     wall_keys: Vec<u64>,
     wall_history: Vec<TangentialHistory>,
-}
-
-fn yes() -> bool {
-    true
 }
 
 fn pair_key(ids: &[u32], a: u32, b: u32) -> u64 {

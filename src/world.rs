@@ -430,8 +430,10 @@ impl<L: ContactLaw> World<L> {
             })
     }
 
-    /// Re-create the scratch arrays after deserialisation; the next step refills them.
+    /// Re-create the scratch arrays after deserialisation (the next step refills them) and the
+    /// derived flags of the neighbour list.
     pub fn restore_scratch(&mut self) {
+        self.neighbours.keep_history = L::HAS_HISTORY;
         self.particles.restore_scratch();
         if let Some(c) = &mut self.clumps {
             c.spheres.restore_scratch();
