@@ -11,6 +11,7 @@
 //! The world is generic over the contact law `L`, so the law is inlined in the contact loop.
 
 use crate::clump::Clumps;
+use crate::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3, Wide};
 use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_kinematics};
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::NeighbourList;
@@ -54,6 +55,21 @@ struct GrainView {
     m: f64,
     /// Angular velocity, world frame (rad/s).
     w: Vec3,
+    /// Zero: makes the view three rows of four `f64` ([`GrainView::rows`]).
+    pad: f64,
+}
+
+// The view is three rows of four f64 (x, r | v, m | w, pad): repr(C), Vec3 is repr(C) [f64; 3].
+const _: () = assert!(std::mem::size_of::<GrainView>() == 96 && std::mem::align_of::<GrainView>() == 32);
+
+impl GrainView {
+    /// The view as three rows of four values: `[x, y, z, r]`, `[vx, vy, vz, m]`, `[wx, wy, wz, 0]`.
+    #[inline(always)]
+    fn rows(&self) -> &[[f64; 4]; 3] {
+        // SAFETY: repr(C) of twelve initialised f64 (nalgebra's Vector3<f64> is repr(C) over
+        // [f64; 3]), size and alignment checked above.
+        unsafe { &*(self as *const GrainView as *const [[f64; 4]; 3]) }
+    }
 }
 
 /// One contact for output: the two parties, the contact point (m) and a force (N).
@@ -517,43 +533,84 @@ fn all_finite(v: &[Vec3]) -> bool {
     })
 }
 
-/// The contact between grains `a` and `b` (their packed views), if any; resets the history when
-/// they are apart.
+/// The other grains of a group of pair slots, in lanes.
+#[derive(Clone, Copy, Default)]
+struct LaneInput<T> {
+    x: V3<T>,
+    r: T,
+    v: V3<T>,
+    m: T,
+    w: V3<T>,
+}
+
+impl<T: Lane> LaneInput<T> {
+    #[inline(always)]
+    fn set(&mut self, k: usize, g: &GrainView) {
+        self.x.set(k, &g.x);
+        self.r.set(k, g.r);
+        self.v.set(k, &g.v);
+        self.m.set(k, g.m);
+        self.w.set(k, &g.w);
+    }
+}
+
+/// What a group of pair slots gives: force on `i` (N), torques on `i` and `j` (N m), per lane.
+struct LaneOutput<T> {
+    force: V3<T>,
+    torque_i: V3<T>,
+    torque_j: V3<T>,
+}
+
+/// The contacts between grain `a` and the grains `b` (one per lane): the contact
+/// geometry (normal from a reciprocal of the distance, the contact point at `R − ξ/2` from
+/// each centre), the law's [`ContactLaw::force_lanes`], and per lane a zero result and a fresh
+/// history where the grains are apart (or coincide). No branches, so four lanes make vector code.
 #[inline(always)]
-fn pair_contact<L: ContactLaw>(
+fn pair_lanes<T: Lane, L: ContactLaw>(
     law: &L,
     a: &GrainView,
-    b: &GrainView,
-    hist: &mut TangentialHistory,
+    b: &LaneInput<T>,
+    h: &mut LaneHistory<T>,
     dt: f64,
-) -> SlotOut {
-    let d = b.x - a.x;
-    let (ri, rj) = (a.r, b.r);
-    let sum = ri + rj;
+) -> LaneOutput<T> {
+    let zero = T::splat(0.0);
+    let d = b.x - V3::splat(&a.x);
+    let ri = T::splat(a.r);
+    let sum = ri + b.r;
     let dist2 = d.norm_squared();
-    if dist2 >= sum * sum || dist2 == 0.0 {
-        if L::HAS_HISTORY {
-            *hist = TangentialHistory::NEW;
-        }
-        return SlotOut::default();
-    }
+    let touching = dist2.lt(sum * sum) & !dist2.eq(zero);
     let dist = dist2.sqrt();
-    let normal = d / dist;
+    let normal = d.scale(T::splat(1.0) / dist);
     let overlap = sum - dist;
-    let (lever_i, lever_j) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
-    let (rate, vt) = relative_kinematics(&normal, lever_i, lever_j, &a.v, &b.v, &a.w, &b.w);
-    let (mi, mj) = (a.m, b.m);
-    let g = ContactGeometry {
+    let half = T::splat(0.5) * overlap;
+    let (lever_i, lever_j) = (ri - half, b.r - half);
+    let (vi, wi) = (V3::splat(&a.v), V3::splat(&a.w));
+    let v_rel = (vi - b.v) + (wi.scale(lever_i) + b.w.scale(lever_j)).cross(&normal);
+    let rate = v_rel.dot(&normal);
+    let vt = v_rel - normal.scale(rate);
+    let mi = T::splat(a.m);
+    let g = LaneGeometry {
         normal,
         overlap,
         overlap_rate: rate,
         tangential_velocity: vt,
-        r_eff: ri * rj / sum,
-        m_eff: mi * mj / (mi + mj),
+        r_eff: ri * b.r / sum,
+        m_eff: mi * b.m / (mi + b.m),
     };
-    let cf = law.force(&g, hist, dt);
-    let arm = normal.cross(&cf.tangential);
-    SlotOut { force: cf.on_i(&normal), torque_i: arm * lever_i, torque_j: arm * lever_j }
+    let mut hist = *h;
+    let (fn_, ft) = law.force_lanes(&g, &mut hist, dt);
+    let force = ft - normal.scale(fn_);
+    let arm = normal.cross(&ft);
+    let z = V3::zero();
+    if L::HAS_HISTORY {
+        h.spring = V3::select(touching, &hist.spring, &z);
+        h.sliding = touching & hist.sliding;
+    }
+    LaneOutput {
+        force: V3::select(touching, &force, &z),
+        torque_i: V3::select(touching, &arm.scale(lever_i), &z),
+        torque_j: V3::select(touching, &arm.scale(lever_j), &z),
+    }
 }
 
 /// The contact between a grain (its packed view) and a static wall, if any; resets the history
@@ -651,14 +708,21 @@ fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
 
 /// The grains `a..b` of a leaf of [`own_contacts`], through [`Ctx::grain`].
 #[inline(always)]
-fn leaf_sweep<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+fn leaf_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
     let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
     for g in a..b {
         let pair_out = &mut *s.pair_out;
-        let (f, t) =
-            c.grain(g, &mut s.pair_history[..], p0, &mut s.wall_history[..], &mut s.wall_out[..], w0, |slot, _, o| {
+        let (f, t) = c.grain::<W>(
+            g,
+            &mut s.pair_history[..],
+            p0,
+            &mut s.wall_history[..],
+            &mut s.wall_out[..],
+            w0,
+            |slot, _, o| {
                 pair_out[slot - p0] = PairOut { force: o.force, torque_j: o.torque_j };
-            });
+            },
+        );
         s.force[g - a] = f;
         s.torque[g - a] = t;
     }
@@ -668,7 +732,7 @@ fn leaf_sweep<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn leaf_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
-    leaf_sweep(c, a, b, s)
+    leaf_sweep::<crate::contact::lanes::F4x, L>(c, a, b, s)
 }
 
 /// Whether the contact sweeps may use their AVX2 copies (when the processor has AVX2); on by
@@ -702,7 +766,7 @@ fn leaf<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
         unsafe { leaf_sweep_avx2(c, a, b, s) };
         return;
     }
-    leaf_sweep(c, a, b, s)
+    leaf_sweep::<F4, L>(c, a, b, s)
 }
 
 impl<L: ContactLaw> Ctx<'_, L> {
@@ -711,7 +775,7 @@ impl<L: ContactLaw> Ctx<'_, L> {
     /// slot and `j` to `pair`. The history and wall-output slices start at slots `p0` and `w0`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn grain(
+    fn grain<W: Wide>(
         &self,
         g: usize,
         pair_history: &mut [TangentialHistory],
@@ -725,13 +789,59 @@ impl<L: ContactLaw> Ctx<'_, L> {
         let mut t = Vec3::zeros();
         // A law without history gets a scratch slot (never read): its history arrays are empty.
         let mut none = TangentialHistory::NEW;
-        for slot in self.pair_start[g] as usize..self.pair_start[g + 1] as usize {
+        let a = &self.views[g];
+        let (first, end) = (self.pair_start[g] as usize, self.pair_start[g + 1] as usize);
+        // Four slots at a time in lanes, the rest one at a time: each lane performs the same
+        // operations as the one-at-a-time kernel, so the grouping does not change the bits.
+        let mut slot = first;
+        // A group of 2 or 3 is padded with copies of its last slot (evaluated, then ignored): one
+        // vector evaluation costs less than two scalar ones.
+        while slot + 2 <= end {
+            let n = (end - slot).min(4);
+            let lane_slot = [0, 1, 2, 3].map(|k| slot + k.min(n - 1));
+            let js = lane_slot.map(|s| self.pairs[s][1] as usize);
+            let views = js.map(|j| self.views[j].rows());
+            let [xx, xy, xz, r] = W::transpose(views.map(|v| &v[0]));
+            let [vx, vy, vz, m] = W::transpose(views.map(|v| &v[1]));
+            let [wx, wy, wz, _] = W::transpose(views.map(|v| &v[2]));
+            let b = LaneInput { x: V3::new(xx, xy, xz), r, v: V3::new(vx, vy, vz), m, w: V3::new(wx, wy, wz) };
+            let mut h = LaneHistory::<W>::new();
+            if L::HAS_HISTORY {
+                let old = lane_slot.map(|s| &pair_history[s - p0]);
+                let sx = W::load(old.map(|o| o.spring.x));
+                let sy = W::load(old.map(|o| o.spring.y));
+                let sz = W::load(old.map(|o| o.spring.z));
+                h = LaneHistory { spring: V3::new(sx, sy, sz), sliding: W::mask_load(old.map(|o| o.sliding)) };
+            }
+            let o = pair_lanes(self.law, a, &b, &mut h, self.dt);
+            let out = [o.force, o.torque_i, o.torque_j, h.spring].map(|v| [v.x.store(), v.y.store(), v.z.store()]);
+            let sliding = W::mask_store(h.sliding);
+            let get = |q: usize, k: usize| Vec3::new(out[q][0][k], out[q][1][k], out[q][2][k]);
+            for (k, &j) in js.iter().enumerate().take(n) {
+                if L::HAS_HISTORY {
+                    pair_history[slot + k - p0] = TangentialHistory { spring: get(3, k), sliding: sliding[k] };
+                }
+                let out = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
+                f += out.force;
+                t += out.torque_i;
+                pair(slot + k, j, &out);
+            }
+            slot += n;
+        }
+        for slot in slot..end {
             let j = self.pairs[slot][1] as usize;
-            let h = if L::HAS_HISTORY { &mut pair_history[slot - p0] } else { &mut none };
-            let o = pair_contact(self.law, &self.views[g], &self.views[j], h, self.dt);
-            f += o.force;
-            t += o.torque_i;
-            pair(slot, j, &o);
+            let hist = if L::HAS_HISTORY { &mut pair_history[slot - p0] } else { &mut none };
+            let mut b = LaneInput::<f64>::default();
+            b.set(0, &self.views[j]);
+            let mut h = LaneHistory::<f64> { spring: V3::splat(&hist.spring), sliding: hist.sliding };
+            let o = pair_lanes(self.law, a, &b, &mut h, self.dt);
+            if L::HAS_HISTORY {
+                *hist = TangentialHistory { spring: h.spring.get(0), sliding: h.sliding };
+            }
+            let out = SlotOut { force: o.force.get(0), torque_i: o.torque_i.get(0), torque_j: o.torque_j.get(0) };
+            f += out.force;
+            t += out.torque_i;
+            pair(slot, j, &out);
         }
         for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
             let wall = &self.walls[self.wall_pairs[slot][1] as usize];
@@ -749,10 +859,10 @@ impl<L: ContactLaw> Ctx<'_, L> {
 /// straight into the later grains (`s` covers all grains and slots; `pair_out` is filled only
 /// when `keep_pair_forces`).
 #[inline(always)]
-fn serial_sweep<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
+fn serial_sweep<W: Wide, L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
     let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
     for g in 0..force.len() {
-        let (f, t) = ctx.grain(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
+        let (f, t) = ctx.grain::<W>(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
             force[j] -= o.force;
             torque[j] += o.torque_j;
             if keep_pair_forces {
@@ -768,7 +878,7 @@ fn serial_sweep<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn serial_sweep_avx2<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
-    serial_sweep(ctx, s, keep_pair_forces)
+    serial_sweep::<crate::contact::lanes::F4x, L>(ctx, s, keep_pair_forces)
 }
 
 /// Rebuild the neighbour list of the spheres `p` if needed (sorting them by cell when `sort`),
@@ -807,7 +917,8 @@ fn contact_forces<L: ContactLaw>(
     {
         let p = &*p;
         views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
-            *g = GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i] };
+            *g =
+                GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i], pad: 0.0 };
         });
     }
     let views = &**views;
@@ -829,7 +940,7 @@ fn contact_forces<L: ContactLaw>(
             unsafe { serial_sweep_avx2(&ctx, s, keep_pair_forces) };
             return;
         }
-        serial_sweep(&ctx, s, keep_pair_forces);
+        serial_sweep::<F4, L>(&ctx, s, keep_pair_forces);
         return;
     }
     pair_out.resize(ctx.pairs.len(), PairOut::default());

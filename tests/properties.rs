@@ -486,3 +486,69 @@ fn skipping_orientation_of_spheres_changes_nothing() {
     println!("position difference {:.2e}, spin difference {:.2e}", s.position_difference, s.spin_difference);
     assert!(s.position_difference < 1e-9 && s.spin_difference < 1e-9, "{s:?}");
 }
+
+proptest! {
+    /// The pair kernels over four lanes give, lane by lane, the same bits as over one `f64` (so a
+    /// contact's result does not depend on the group it falls in), and equal the scalar law
+    /// `force` to rounding (1e-12 of the force scale: a different order of a few products), for
+    /// the thesis and the LIGGGHTS laws, sticking and sliding, fresh and loaded springs.
+    #[test]
+    fn lane_kernels_match_one_lane_and_the_scalar_law(
+        seeds in proptest::collection::vec((1e-9f64..1e-4, -2.0f64..2.0, vec3(1.0), vec3(2e-4), any::<bool>()), 4),
+        r_eff in 1e-3f64..1e-2,
+        m_eff in 1e-4f64..1e-1,
+    ) {
+        use sablier::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3};
+        use sablier::contact::{ContactGeometry, ContactLaw, TangentialHistory};
+        fn check<L: ContactLaw>(law: L, cases: &[(ContactGeometry, TangentialHistory)]) -> Result<(), TestCaseError> {
+            let mut g4 = LaneGeometry::<F4> {
+                normal: V3::zero(), overlap: F4::splat(0.0), overlap_rate: F4::splat(0.0),
+                tangential_velocity: V3::zero(), r_eff: F4::splat(0.0), m_eff: F4::splat(0.0),
+            };
+            let mut h4 = LaneHistory::<F4>::new();
+            for (k, (g, h)) in cases.iter().enumerate() {
+                g4.normal.set(k, &g.normal);
+                g4.overlap.set(k, g.overlap);
+                g4.overlap_rate.set(k, g.overlap_rate);
+                g4.tangential_velocity.set(k, &g.tangential_velocity);
+                g4.r_eff.set(k, g.r_eff);
+                g4.m_eff.set(k, g.m_eff);
+                h4.spring.set(k, &h.spring);
+                h4.sliding.0[k] = h.sliding;
+            }
+            let (fn4, ft4) = law.force_lanes(&g4, &mut h4, 1e-6);
+            for (k, (g, h)) in cases.iter().enumerate() {
+                let g1 = LaneGeometry::<f64> {
+                    normal: V3::splat(&g.normal), overlap: g.overlap, overlap_rate: g.overlap_rate,
+                    tangential_velocity: V3::splat(&g.tangential_velocity), r_eff: g.r_eff, m_eff: g.m_eff,
+                };
+                let mut h1 = LaneHistory::<f64> { spring: V3::splat(&h.spring), sliding: h.sliding };
+                let (fn1, ft1) = law.force_lanes(&g1, &mut h1, 1e-6);
+                prop_assert_eq!(fn1.to_bits(), fn4.get(k).to_bits());
+                prop_assert_eq!(ft1.get(0), ft4.get(k));
+                prop_assert_eq!(h1.spring.get(0), h4.spring.get(k));
+                prop_assert_eq!(h1.sliding, h4.sliding.0[k]);
+                let mut hs = *h;
+                let f = law.force(g, &mut hs, 1e-6);
+                let scale = f.normal.abs().max(f.tangential.norm()).max(1e-30);
+                prop_assert!((f.normal - fn1).abs() <= 1e-12 * scale, "{} {}", f.normal, fn1);
+                prop_assert!((f.tangential - ft1.get(0)).norm() <= 1e-12 * scale);
+                prop_assert_eq!(hs.sliding, h1.sliding);
+            }
+            Ok(())
+        }
+        let n = Vec3::new(0.3, -0.4, 0.866).normalize();
+        let cases: Vec<(ContactGeometry, TangentialHistory)> = seeds
+            .iter()
+            .map(|&(overlap, rate, vt, spring, sliding)| {
+                let g = ContactGeometry {
+                    normal: n, overlap, overlap_rate: rate, tangential_velocity: vt - n * n.dot(&vt), r_eff, m_eff,
+                };
+                (g, TangentialHistory { spring: spring - n * n.dot(&spring), sliding })
+            })
+            .collect();
+        check(ThesisContact::THESIS, &cases)?;
+        check(STIFF, &cases)?;
+        check(LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6), &cases)?;
+    }
+}

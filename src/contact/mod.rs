@@ -14,6 +14,9 @@ pub mod tangential;
 pub use normal::{EffectiveModulus, HertzCoefficient};
 pub use tangential::{CundallStrackLuding, TangentialHistory};
 
+pub mod lanes;
+use lanes::{Lane, LaneGeometry, LaneHistory, V3};
+
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -59,6 +62,35 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
     /// The force of one contact. `history` is the contact's tangential history (unused when
     /// `HAS_HISTORY` is false); `dt` the time step (s).
     fn force(&self, g: &ContactGeometry, history: &mut TangentialHistory, dt: f64) -> ContactForce;
+
+    /// The force of contacts in lanes ([`lanes`]): normal force magnitude (N) and tangential force
+    /// on `i` (N) per lane, history updated in place. Lanes not in contact may carry any geometry
+    /// (the caller discards their result and history); nothing may panic on it. The default runs
+    /// [`Self::force`] lane by lane; the laws of the hot loop override it with a branch-free kernel
+    /// whose every lane performs the same operations for any number of lanes (so the bits do not
+    /// depend on how contacts are grouped), equal to [`Self::force`] to rounding (tested).
+    #[inline(always)]
+    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
+        let mut fn_ = T::splat(0.0);
+        let mut ft = V3::<T>::zero();
+        for k in 0..T::LANES {
+            let one = ContactGeometry {
+                normal: g.normal.get(k),
+                overlap: g.overlap.get(k),
+                overlap_rate: g.overlap_rate.get(k),
+                tangential_velocity: g.tangential_velocity.get(k),
+                r_eff: g.r_eff.get(k),
+                m_eff: g.m_eff.get(k),
+            };
+            let mut hist = TangentialHistory { spring: h.spring.get(k), sliding: T::mask_get(h.sliding, k) };
+            let f = if one.overlap > 0.0 { self.force(&one, &mut hist, dt) } else { ContactForce::default() };
+            fn_.set(k, f.normal);
+            ft.set(k, &f.tangential);
+            h.spring.set(k, &hist.spring);
+            T::mask_set(&mut h.sliding, k, hist.sliding);
+        }
+        (fn_, ft)
+    }
 
     /// The same law with the friction coefficients `mu_static`, `mu_dynamic` (for a wall friction
     /// that differs from the grains'). A law with one coefficient takes `mu_static`; a frictionless
@@ -116,6 +148,15 @@ impl ContactLaw for ThesisContact {
         ContactForce { normal: fn_, tangential: ft }
     }
 
+    /// [`normal::kuwabara_kono`] and [`tangential::cundall_strack_luding`] without branches.
+    #[inline(always)]
+    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
+        let fn_ = normal::kuwabara_kono_lanes(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
+        let ft =
+            tangential::cundall_strack_luding_lanes(&self.tangential, &g.normal, &g.tangential_velocity, fn_, dt, h);
+        (fn_, ft)
+    }
+
     fn with_friction(mut self, mu_static: f64, mu_dynamic: f64) -> Self {
         self.tangential.mu_static = mu_static;
         self.tangential.mu_dynamic = mu_dynamic;
@@ -171,6 +212,24 @@ impl ContactLaw for LiggghtsHertzHistory {
         let gamma_t = damping * (8.0 * self.g_star).sqrt();
         let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
         ContactForce { normal: fn_, tangential: ft }
+    }
+
+    /// [`Self::force`] without branches: the same shared square roots, then
+    /// [`tangential::liggghts_history_lanes`].
+    #[inline(always)]
+    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
+        let root = (g.r_eff * g.overlap).sqrt();
+        let q = (root * g.m_eff).sqrt();
+        let damping = T::splat(-2.0 * (5.0f64 / 6.0).sqrt() * self.beta) * q;
+        let k_n = T::splat(4.0 / 3.0 * self.y_star.0) * root;
+        let gamma_n = damping * T::splat((2.0 * self.y_star.0).sqrt());
+        let f = k_n * g.overlap + gamma_n * g.overlap_rate;
+        let fn_ = if self.limit_force { f.max(T::splat(0.0)) } else { f };
+        let s_t = T::splat(8.0 * self.g_star) * root;
+        let gamma_t = damping * T::splat((8.0 * self.g_star).sqrt());
+        let ft =
+            tangential::liggghts_history_lanes(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
+        (fn_, ft)
     }
 
     fn with_friction(mut self, mu_static: f64, _mu_dynamic: f64) -> Self {

@@ -82,6 +82,22 @@ pub fn kuwabara_kono(e: HertzCoefficient, damping: f64, r_eff: f64, overlap: f64
     f.max(0.0)
 }
 
+/// [`kuwabara_kono`] over lanes, without the branch: for a lane with `overlap > 0` the same
+/// operations (`E √(R ξ)`, times `ξ + A ξ̇`, clipped at zero), so the same bits; other lanes carry
+/// garbage that the caller discards.
+#[inline(always)]
+pub fn kuwabara_kono_lanes<T: crate::contact::lanes::Lane>(
+    e: HertzCoefficient,
+    damping: f64,
+    r_eff: T,
+    overlap: T,
+    overlap_rate: T,
+) -> T {
+    let root = (r_eff * overlap).sqrt();
+    let f = T::splat(e.0) * root * (overlap + T::splat(damping) * overlap_rate);
+    f.max(T::splat(0.0))
+}
+
 /// The damping parameter `β` of the LIGGGHTS Hertz law from a restitution coefficient `e`:
 /// `β = ln e / sqrt(ln² e + π²)` (LIGGGHTS 3.8 documentation of `pair gran`, model `hertz`; the
 /// mapping is the one of the linear spring-dashpot, Tsuji, Tanaka & Ishida, Powder Technol. 71,

@@ -10,6 +10,7 @@
 //! projected on the tangent plane (m/s); the returned force (N) acts on `i` (and `−F` on `j`).
 
 use crate::Vec3;
+use crate::contact::lanes::{Lane, LaneHistory, V3};
 use serde::{Deserialize, Serialize};
 
 /// What a tangential law remembers between steps for one contact.
@@ -137,4 +138,72 @@ pub fn liggghts_history(
     history.spring = spring;
     history.sliding = spring_force > limit;
     force
+}
+
+/// [`rotate_into_plane`] over lanes, both special cases selected instead of branched to.
+#[inline(always)]
+pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> {
+    let zero = T::splat(0.0);
+    let len2 = spring.norm_squared();
+    let projected = spring - normal.scale(normal.dot(&spring));
+    let plen2 = projected.norm_squared();
+    let rotated = projected.scale((len2 / plen2).sqrt());
+    let rotated = V3::select(plen2.eq(zero), &V3::zero(), &rotated);
+    V3::select(len2.eq(zero), &spring, &rotated)
+}
+
+/// [`cundall_strack_luding`] over lanes, without branches: both regimes computed, each lane's
+/// chosen as the scalar law would (the same operations, so the same bits for a lane in contact).
+#[inline(always)]
+pub fn cundall_strack_luding_lanes<T: Lane>(
+    p: &CundallStrackLuding,
+    normal: &V3<T>,
+    tangential_velocity: &V3<T>,
+    normal_force: T,
+    dt: f64,
+    history: &mut LaneHistory<T>,
+) -> V3<T> {
+    let zero = T::splat(0.0);
+    let spring = rotate_into_plane_lanes(history.spring, normal) + tangential_velocity.scale(T::splat(dt));
+    let trial = (-spring).scale(T::splat(p.stiffness)) - tangential_velocity.scale(T::splat(p.damping));
+    let trial_mag = trial.norm();
+    let mu = T::select(history.sliding, T::splat(p.mu_dynamic), T::splat(p.mu_static));
+    let fn_pos = normal_force.max(zero);
+    let stick = trial_mag.le(mu * fn_pos);
+    let slide_force = trial.scale(T::splat(p.mu_dynamic) * fn_pos / trial_mag);
+    let slide_force = V3::select(trial_mag.gt(zero), &slide_force, &V3::zero());
+    let slide_spring = (-(slide_force + tangential_velocity.scale(T::splat(p.damping)))).over(T::splat(p.stiffness));
+    history.spring = V3::select(stick, &spring, &slide_spring);
+    history.sliding = !stick;
+    V3::select(stick, &trial, &slide_force)
+}
+
+/// [`liggghts_history`] over lanes, without branches (the same operations per lane).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn liggghts_history_lanes<T: Lane>(
+    stiffness: T,
+    damping: T,
+    mu: f64,
+    normal: &V3<T>,
+    tangential_velocity: &V3<T>,
+    normal_force: T,
+    dt: f64,
+    history: &mut LaneHistory<T>,
+) -> V3<T> {
+    let spring = history.spring + tangential_velocity.scale(T::splat(dt));
+    let spring = spring - normal.scale(normal.dot(&spring));
+    let spring_force = stiffness * spring.norm();
+    let limit = T::splat(mu) * normal_force.abs();
+    let slide = spring_force.gt(limit);
+    let capped = spring.scale(limit / spring_force);
+    let slide_force = (-capped).scale(stiffness);
+    // The scalar law returns zero when sliding with a zero spring force, which needs limit < 0:
+    // not reached for μ ≥ 0, kept for equality.
+    let slide_force = V3::select(spring_force.gt(T::splat(0.0)), &slide_force, &V3::zero());
+    let slide_spring = V3::select(spring_force.gt(T::splat(0.0)), &capped, &spring);
+    let stick_force = (-spring).scale(stiffness) - tangential_velocity.scale(damping);
+    history.spring = V3::select(slide, &slide_spring, &spring);
+    history.sliding = slide;
+    V3::select(slide, &slide_force, &stick_force)
 }
