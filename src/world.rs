@@ -561,21 +561,21 @@ struct LaneOutput<T> {
     torque_j: V3<T>,
 }
 
-/// The contacts between grain `a` and the grains `b` (one per lane): the contact
+/// The contacts between the grains `a` and `b` (one pair per lane): the contact
 /// geometry (normal from a reciprocal of the distance, the contact point at `R − ξ/2` from
 /// each centre), the law's [`ContactLaw::force_lanes`], and per lane a zero result and a fresh
 /// history where the grains are apart (or coincide). No branches, so four lanes make vector code.
 #[inline(always)]
 fn pair_lanes<T: Lane, L: ContactLaw>(
     law: &L,
-    a: &GrainView,
+    a: &LaneInput<T>,
     b: &LaneInput<T>,
     h: &mut LaneHistory<T>,
     dt: f64,
 ) -> LaneOutput<T> {
     let zero = T::splat(0.0);
-    let d = b.x - V3::splat(&a.x);
-    let ri = T::splat(a.r);
+    let d = b.x - a.x;
+    let ri = a.r;
     let sum = ri + b.r;
     let dist2 = d.norm_squared();
     let touching = dist2.lt(sum * sum) & !dist2.eq(zero);
@@ -584,11 +584,11 @@ fn pair_lanes<T: Lane, L: ContactLaw>(
     let overlap = sum - dist;
     let half = T::splat(0.5) * overlap;
     let (lever_i, lever_j) = (ri - half, b.r - half);
-    let (vi, wi) = (V3::splat(&a.v), V3::splat(&a.w));
+    let (vi, wi) = (a.v, a.w);
     let v_rel = (vi - b.v) + (wi.scale(lever_i) + b.w.scale(lever_j)).cross(&normal);
     let rate = v_rel.dot(&normal);
     let vt = v_rel - normal.scale(rate);
-    let mi = T::splat(a.m);
+    let mi = a.m;
     let g = LaneGeometry {
         normal,
         overlap,
@@ -709,23 +709,29 @@ fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
 /// The grains `a..b` of a leaf of [`own_contacts`], through [`Ctx::grain`].
 #[inline(always)]
 fn leaf_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
-    let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
-    for g in a..b {
-        let pair_out = &mut *s.pair_out;
-        let (f, t) = c.grain::<W>(
-            g,
-            &mut s.pair_history[..],
-            p0,
-            &mut s.wall_history[..],
-            &mut s.wall_out[..],
-            w0,
-            |slot, _, o| {
-                pair_out[slot - p0] = PairOut { force: o.force, torque_j: o.torque_j };
-            },
-        );
-        s.force[g - a] = f;
-        s.torque[g - a] = t;
+    /// Pair results into the leaf's pair slots, sums into its grains.
+    struct Leaf<'s> {
+        pair_out: &'s mut [PairOut],
+        p0: usize,
+        force: &'s mut [Vec3],
+        torque: &'s mut [Vec3],
+        a: usize,
     }
+    impl Sink for Leaf<'_> {
+        #[inline(always)]
+        fn pair(&mut self, slot: usize, _j: usize, o: &SlotOut) {
+            self.pair_out[slot - self.p0] = PairOut { force: o.force, torque_j: o.torque_j };
+        }
+        #[inline(always)]
+        fn done(&mut self, g: usize, f: Vec3, t: Vec3) {
+            self.force[g - self.a] = f;
+            self.torque[g - self.a] = t;
+        }
+    }
+    let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
+    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
+    let mut sink = Leaf { pair_out, p0, force, torque, a };
+    c.grains::<W>(a, b, pair_history, p0, wall_history, wall_out, w0, &mut sink);
 }
 
 /// [`leaf_sweep`] compiled for AVX2.
@@ -769,89 +775,137 @@ fn leaf<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
     leaf_sweep::<F4, L>(c, a, b, s)
 }
 
+/// Where [`Ctx::grains`] hands its results.
+trait Sink {
+    /// The result of pair slot `slot`, whose second grain is `j`.
+    fn pair(&mut self, slot: usize, j: usize, o: &SlotOut);
+    /// Grain `g`'s own sum (its pair slots, then its wall slots): force (N), torque (N m).
+    fn done(&mut self, g: usize, f: Vec3, t: Vec3);
+}
+
+/// The views of the grains `idx` in lanes (three rows each, transposed).
+#[inline(always)]
+fn gather<W: Wide>(views: &[GrainView], idx: [usize; 4]) -> LaneInput<W> {
+    // Written out, not with `array::map`: the hot loop outgrows the inliner's budget otherwise.
+    let rows = [views[idx[0]].rows(), views[idx[1]].rows(), views[idx[2]].rows(), views[idx[3]].rows()];
+    let [xx, xy, xz, r] = W::transpose([&rows[0][0], &rows[1][0], &rows[2][0], &rows[3][0]]);
+    let [vx, vy, vz, m] = W::transpose([&rows[0][1], &rows[1][1], &rows[2][1], &rows[3][1]]);
+    let [wx, wy, wz, _] = W::transpose([&rows[0][2], &rows[1][2], &rows[2][2], &rows[3][2]]);
+    LaneInput { x: V3::new(xx, xy, xz), r, v: V3::new(vx, vy, vz), m, w: V3::new(wx, wy, wz) }
+}
+
 impl<L: ContactLaw> Ctx<'_, L> {
-    /// Grain `g`'s own contacts: its pair slots (it is `i`), then its wall slots, in slot order.
-    /// Returns their summed force (N) and torque (N m) on `g`; hands each pair's result with its
-    /// slot and `j` to `pair`. The history and wall-output slices start at slots `p0` and `w0`.
+    /// The own contacts of grains `a..b`: their pair slots (those where the grain is `i`) in slot
+    /// order, four at a time in lanes across grain boundaries (a last group of 2-3 padded with
+    /// copies of its last slot, a last single slot alone), each grain's wall slots after its pair
+    /// slots. Hands every pair result to `sink.pair` and every grain's sum, started from zero and
+    /// added in slot order, to `sink.done`. Each lane performs the operations of the one-slot
+    /// kernel, so how the slots fall into groups does not change any bit. The history and
+    /// wall-output slices start at slots `p0` and `w0`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn grain<W: Wide>(
+    fn grains<W: Wide>(
         &self,
-        g: usize,
+        a: usize,
+        b: usize,
         pair_history: &mut [TangentialHistory],
         p0: usize,
         wall_history: &mut [TangentialHistory],
         wall_out: &mut [SlotOut],
         w0: usize,
-        mut pair: impl FnMut(usize, usize, &SlotOut),
-    ) -> (Vec3, Vec3) {
+        sink: &mut impl Sink,
+    ) {
         let mut f = Vec3::zeros();
         let mut t = Vec3::zeros();
         // A law without history gets a scratch slot (never read): its history arrays are empty.
         let mut none = TangentialHistory::NEW;
-        let a = &self.views[g];
-        let (first, end) = (self.pair_start[g] as usize, self.pair_start[g + 1] as usize);
-        // Four slots at a time in lanes, the rest one at a time: each lane performs the same
-        // operations as the one-at-a-time kernel, so the grouping does not change the bits.
-        let mut slot = first;
-        // A group of 2 or 3 is padded with copies of its last slot (evaluated, then ignored): one
-        // vector evaluation costs less than two scalar ones.
+        let mut g = a;
+        // Close grain `g`: add its wall slots, hand its sum on, start the next from zero.
+        macro_rules! finish {
+            () => {{
+                for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
+                    let wall = &self.walls[self.wall_pairs[slot][1] as usize];
+                    let h = if L::HAS_HISTORY { &mut wall_history[slot - w0] } else { &mut none };
+                    let o = wall_contact(self.wall_law, &self.views[g], wall, h, self.dt);
+                    f += o.force;
+                    t += o.torque_i;
+                    wall_out[slot - w0] = o;
+                }
+                sink.done(g, f, t);
+                f = Vec3::zeros();
+                t = Vec3::zeros();
+                g += 1;
+            }};
+        }
+        let end = self.pair_start[b] as usize;
+        let mut slot = self.pair_start[a] as usize;
         while slot + 2 <= end {
             let n = (end - slot).min(4);
-            let lane_slot = [0, 1, 2, 3].map(|k| slot + k.min(n - 1));
-            let js = lane_slot.map(|s| self.pairs[s][1] as usize);
-            let views = js.map(|j| self.views[j].rows());
-            let [xx, xy, xz, r] = W::transpose(views.map(|v| &v[0]));
-            let [vx, vy, vz, m] = W::transpose(views.map(|v| &v[1]));
-            let [wx, wy, wz, _] = W::transpose(views.map(|v| &v[2]));
-            let b = LaneInput { x: V3::new(xx, xy, xz), r, v: V3::new(vx, vy, vz), m, w: V3::new(wx, wy, wz) };
+            let ls = [slot, slot + 1.min(n - 1), slot + 2.min(n - 1), slot + 3.min(n - 1)];
+            let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
+            let is = [p[0][0] as usize, p[1][0] as usize, p[2][0] as usize, p[3][0] as usize];
+            let js = [p[0][1] as usize, p[1][1] as usize, p[2][1] as usize, p[3][1] as usize];
+            let ai = gather::<W>(self.views, is);
+            let bj = gather::<W>(self.views, js);
             let mut h = LaneHistory::<W>::new();
             if L::HAS_HISTORY {
-                let old = lane_slot.map(|s| &pair_history[s - p0]);
-                let sx = W::load(old.map(|o| o.spring.x));
-                let sy = W::load(old.map(|o| o.spring.y));
-                let sz = W::load(old.map(|o| o.spring.z));
-                h = LaneHistory { spring: V3::new(sx, sy, sz), sliding: W::mask_load(old.map(|o| o.sliding)) };
+                let o = [
+                    &pair_history[ls[0] - p0],
+                    &pair_history[ls[1] - p0],
+                    &pair_history[ls[2] - p0],
+                    &pair_history[ls[3] - p0],
+                ];
+                let sx = W::load([o[0].spring.x, o[1].spring.x, o[2].spring.x, o[3].spring.x]);
+                let sy = W::load([o[0].spring.y, o[1].spring.y, o[2].spring.y, o[3].spring.y]);
+                let sz = W::load([o[0].spring.z, o[1].spring.z, o[2].spring.z, o[3].spring.z]);
+                let sliding = W::mask_load([o[0].sliding, o[1].sliding, o[2].sliding, o[3].sliding]);
+                h = LaneHistory { spring: V3::new(sx, sy, sz), sliding };
             }
-            let o = pair_lanes(self.law, a, &b, &mut h, self.dt);
-            let out = [o.force, o.torque_i, o.torque_j, h.spring].map(|v| [v.x.store(), v.y.store(), v.z.store()]);
+            let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
+            let out = [
+                [o.force.x.store(), o.force.y.store(), o.force.z.store()],
+                [o.torque_i.x.store(), o.torque_i.y.store(), o.torque_i.z.store()],
+                [o.torque_j.x.store(), o.torque_j.y.store(), o.torque_j.z.store()],
+                [h.spring.x.store(), h.spring.y.store(), h.spring.z.store()],
+            ];
             let sliding = W::mask_store(h.sliding);
             let get = |q: usize, k: usize| Vec3::new(out[q][0][k], out[q][1][k], out[q][2][k]);
-            for (k, &j) in js.iter().enumerate().take(n) {
+            for k in 0..n {
+                while g < is[k] {
+                    finish!();
+                }
                 if L::HAS_HISTORY {
                     pair_history[slot + k - p0] = TangentialHistory { spring: get(3, k), sliding: sliding[k] };
                 }
-                let out = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
-                f += out.force;
-                t += out.torque_i;
-                pair(slot + k, j, &out);
+                let o = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
+                f += o.force;
+                t += o.torque_i;
+                sink.pair(slot + k, js[k], &o);
             }
             slot += n;
         }
-        for slot in slot..end {
-            let j = self.pairs[slot][1] as usize;
+        if slot < end {
+            let (i, j) = (self.pairs[slot][0] as usize, self.pairs[slot][1] as usize);
+            while g < i {
+                finish!();
+            }
             let hist = if L::HAS_HISTORY { &mut pair_history[slot - p0] } else { &mut none };
-            let mut b = LaneInput::<f64>::default();
-            b.set(0, &self.views[j]);
+            let (mut ai, mut bj) = (LaneInput::<f64>::default(), LaneInput::<f64>::default());
+            ai.set(0, &self.views[i]);
+            bj.set(0, &self.views[j]);
             let mut h = LaneHistory::<f64> { spring: V3::splat(&hist.spring), sliding: hist.sliding };
-            let o = pair_lanes(self.law, a, &b, &mut h, self.dt);
+            let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
             if L::HAS_HISTORY {
                 *hist = TangentialHistory { spring: h.spring.get(0), sliding: h.sliding };
             }
-            let out = SlotOut { force: o.force.get(0), torque_i: o.torque_i.get(0), torque_j: o.torque_j.get(0) };
-            f += out.force;
-            t += out.torque_i;
-            pair(slot, j, &out);
-        }
-        for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
-            let wall = &self.walls[self.wall_pairs[slot][1] as usize];
-            let h = if L::HAS_HISTORY { &mut wall_history[slot - w0] } else { &mut none };
-            let o = wall_contact(self.wall_law, &self.views[g], wall, h, self.dt);
+            let o = SlotOut { force: o.force.get(0), torque_i: o.torque_i.get(0), torque_j: o.torque_j.get(0) };
             f += o.force;
             t += o.torque_i;
-            wall_out[slot - w0] = o;
+            sink.pair(slot, j, &o);
         }
-        (f, t)
+        while g < b {
+            finish!();
+        }
     }
 }
 
@@ -860,18 +914,32 @@ impl<L: ContactLaw> Ctx<'_, L> {
 /// when `keep_pair_forces`).
 #[inline(always)]
 fn serial_sweep<W: Wide, L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
-    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
-    for g in 0..force.len() {
-        let (f, t) = ctx.grain::<W>(g, pair_history, 0, wall_history, wall_out, 0, |slot, j, o| {
-            force[j] -= o.force;
-            torque[j] += o.torque_j;
-            if keep_pair_forces {
-                pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
-            }
-        });
-        force[g] += f;
-        torque[g] += t;
+    /// The `j` parts straight into the later grains, the own sums added when each grain is done.
+    struct Serial<'s> {
+        pair_out: &'s mut [PairOut],
+        force: &'s mut [Vec3],
+        torque: &'s mut [Vec3],
+        keep: bool,
     }
+    impl Sink for Serial<'_> {
+        #[inline(always)]
+        fn pair(&mut self, slot: usize, j: usize, o: &SlotOut) {
+            self.force[j] -= o.force;
+            self.torque[j] += o.torque_j;
+            if self.keep {
+                self.pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
+            }
+        }
+        #[inline(always)]
+        fn done(&mut self, g: usize, f: Vec3, t: Vec3) {
+            self.force[g] += f;
+            self.torque[g] += t;
+        }
+    }
+    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
+    let n = force.len();
+    let mut sink = Serial { pair_out, force, torque, keep: keep_pair_forces };
+    ctx.grains::<W>(0, n, pair_history, 0, wall_history, wall_out, 0, &mut sink);
 }
 
 /// [`serial_sweep`] compiled for AVX2 (see [`leaf`]).

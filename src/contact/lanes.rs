@@ -437,7 +437,12 @@ mod avx {
         #[inline(always)]
         fn transpose(rows: [&[f64; 4]; 4]) -> [Self; 4] {
             unsafe {
-                let r = rows.map(|x| _mm256_loadu_pd(x.as_ptr()));
+                let r = [
+                    _mm256_loadu_pd(rows[0].as_ptr()),
+                    _mm256_loadu_pd(rows[1].as_ptr()),
+                    _mm256_loadu_pd(rows[2].as_ptr()),
+                    _mm256_loadu_pd(rows[3].as_ptr()),
+                ];
                 let t0 = _mm256_unpacklo_pd(r[0], r[1]);
                 let t1 = _mm256_unpackhi_pd(r[0], r[1]);
                 let t2 = _mm256_unpacklo_pd(r[2], r[3]);
