@@ -40,6 +40,13 @@ pub struct NeighbourList {
     /// pairs are sorted). Derived from `pairs`, so not serialised: see [`Self::ensure_pair_start`].
     #[serde(skip)]
     pub pair_start: Vec<u32>,
+    /// Slab boundaries of the force evaluation, `0 = b_0 < b_1 < … < b_m = n` (grain indices): every
+    /// pair whose `i` lies in slab `k` has its `j` in slab `k` or `k + 1`, so that the even slabs
+    /// can add to their own and the next slab's grains at the same time, and then the odd ones.
+    /// Derived from the pairs (a function of the list alone, not of the thread count), not
+    /// serialised: see [`Self::ensure_slabs`].
+    #[serde(skip)]
+    pub slabs: Vec<u32>,
     /// Positions at the last build (m).
     reference: Vec<Vec3>,
     /// Number of builds so far.
@@ -62,6 +69,10 @@ pub struct NeighbourList {
     /// keep it aligned with the grains.
     pub group: Vec<u32>,
 }
+
+/// Smallest slab of the force evaluation (grains): large enough that a slab holds several cell
+/// layers of sorted grains, small enough for tens of slabs per colour at 1e5 grains.
+pub const MIN_SLAB: usize = 256;
 
 /// Contact history taken from the slots before a rebuild, keyed by grain ids.
 struct Carry {
@@ -118,6 +129,30 @@ impl NeighbourList {
         }
         for k in 0..n {
             self.pair_start[k + 1] += self.pair_start[k];
+        }
+    }
+
+    /// Derive [`Self::slabs`] for `n` grains (after [`Self::ensure_pair_start`]), unless there: slabs
+    /// of at least [`MIN_SLAB`] grains, each extended until it holds every `j` of the slab before.
+    pub fn ensure_slabs(&mut self, n: usize) {
+        if self.slabs.len() >= 2 && self.slabs[self.slabs.len() - 1] as usize == n {
+            return;
+        }
+        self.slabs.clear();
+        self.slabs.push(0);
+        let max_j = |a: usize, b: usize| {
+            let (s0, s1) = (self.pair_start[a] as usize, self.pair_start[b] as usize);
+            self.pairs[s0..s1].iter().map(|p| p[1] as usize).max().unwrap_or(0)
+        };
+        while (*self.slabs.last().expect("starts with 0") as usize) < n {
+            let k = self.slabs.len() - 1;
+            let last = self.slabs[k] as usize;
+            let next =
+                if k == 0 { MIN_SLAB } else { (last + MIN_SLAB).max(max_j(self.slabs[k - 1] as usize, last) + 1) };
+            self.slabs.push(next.min(n) as u32);
+        }
+        if n == 0 {
+            self.slabs.push(0);
         }
     }
 
@@ -307,6 +342,8 @@ impl NeighbourList {
         }
         self.pair_start.clear();
         self.ensure_pair_start(n);
+        self.slabs.clear();
+        self.ensure_slabs(n);
         self.reference = particles.position.clone();
         self.builds += 1;
         self.stale = false;

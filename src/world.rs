@@ -3,8 +3,9 @@
 //! One step (DESIGN.md, "the data flow"):
 //! 1. integrator first half (Gear predictor, eq. 4.1; or Verlet kick-drift);
 //! 2. neighbour list rebuilt if some grain moved more than half the skin;
-//! 3. contact forces, in parallel, one slot per pair and per grain-wall candidate;
-//! 4. per-grain sums of the slots in a fixed order (same bits on any number of threads);
+//! 3. contact forces, in parallel over slabs of grains (even slabs, then odd ones), pair slots four
+//!    at a time in vector lanes, one slot per pair and per grain-wall candidate;
+//! 4. per-grain sums in a fixed order set by the slabs (same bits on any number of threads);
 //! 5. integrator second half (Gear corrector, eq. 4.2; or Verlet kick);
 //! 6. a finiteness check that names the grain if the state diverged.
 //!
@@ -20,12 +21,11 @@ use crate::{Error, Particles, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// What a pair slot keeps after the first pass of a force evaluation: the force on `i` (N; `j`
-/// receives its opposite, and the contact output reports it) and the torque on `j` (N m).
+/// What a pair slot keeps of a force evaluation when the grain contacts are asked for: the force
+/// on `i` (N; `j` receives its opposite).
 #[derive(Clone, Copy, Debug, Default)]
 struct PairOut {
     force: Vec3,
-    torque_j: Vec3,
 }
 
 /// What one contact slot contributes: force on `i` and the torques on `i` and `j` (world frame).
@@ -646,9 +646,6 @@ struct Scratch<'a> {
     views: &'a mut Vec<GrainView>,
 }
 
-/// Grains per leaf of the parallel split of the force evaluation (a leaf is one task).
-const GRAIN_LEAF: usize = 256;
-
 /// What the per-grain pass reads.
 struct Ctx<'a, L> {
     law: &'a L,
@@ -673,72 +670,47 @@ struct Slots<'a> {
     torque: &'a mut [Vec3],
 }
 
-impl<'a> Slots<'a> {
-    /// Split at grain `m` (relative `gm`), pair slot `pm` and wall slot `wm` (relative).
-    fn split(self, gm: usize, pm: usize, wm: usize) -> (Slots<'a>, Slots<'a>) {
-        // Without history (a law without it) the history slices are empty and stay so.
-        let (ph0, ph1) = self.pair_history.split_at_mut(if self.pair_history.is_empty() { 0 } else { pm });
-        let (po0, po1) = self.pair_out.split_at_mut(pm);
-        let (wh0, wh1) = self.wall_history.split_at_mut(if self.wall_history.is_empty() { 0 } else { wm });
-        let (wo0, wo1) = self.wall_out.split_at_mut(wm);
-        let (f0, f1) = self.force.split_at_mut(gm);
-        let (t0, t1) = self.torque.split_at_mut(gm);
-        (
-            Slots { pair_history: ph0, pair_out: po0, wall_history: wh0, wall_out: wo0, force: f0, torque: t0 },
-            Slots { pair_history: ph1, pair_out: po1, wall_history: wh1, wall_out: wo1, force: f1, torque: t1 },
-        )
-    }
-}
-
-/// First pass, for grains `a..b` (split in halves with `rayon::join` down to [`GRAIN_LEAF`]):
-/// each grain evaluates its own pair slots (those where it is `i`) and its wall slots, sums their
-/// force and torque on it in slot order, pairs first, into its `force` and `torque`, and leaves in
-/// each pair slot what the other grain `j` receives. Every grain's sum is the same whatever the
-/// split, so the bits do not depend on the number of threads.
-fn own_contacts<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
-    let (ps, ws) = (c.pair_start, c.wall_start);
-    if b - a > GRAIN_LEAF {
-        let m = a + (b - a) / 2;
-        let (lo, hi) = s.split(m - a, (ps[m] - ps[a]) as usize, (ws[m] - ws[a]) as usize);
-        rayon::join(|| own_contacts(c, a, m, lo), || own_contacts(c, m, b, hi));
-        return;
-    }
-    leaf(c, a, b, s);
-}
-
-/// The grains `a..b` of a leaf of [`own_contacts`], through [`Ctx::grain`].
+/// One slab's task of [`contact_forces`], grains `a..b` through [`Ctx::grains`]: `s.force` and
+/// `s.torque` cover the grains from `a` to the end of the next slab, the other slices this slab's
+/// slots (`pair_out` empty unless `keep`). The `j` part of each pair goes straight into `j` (in
+/// this slab or the next), each grain's own sum into it when it is done; with `keep`, every pair's
+/// result is also kept in its slot.
 #[inline(always)]
-fn leaf_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
-    /// Pair results into the leaf's pair slots, sums into its grains.
-    struct Leaf<'s> {
+fn slab_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
+    struct Slab<'s> {
         pair_out: &'s mut [PairOut],
         p0: usize,
         force: &'s mut [Vec3],
         torque: &'s mut [Vec3],
         a: usize,
+        keep: bool,
     }
-    impl Sink for Leaf<'_> {
+    impl Sink for Slab<'_> {
         #[inline(always)]
-        fn pair(&mut self, slot: usize, _j: usize, o: &SlotOut) {
-            self.pair_out[slot - self.p0] = PairOut { force: o.force, torque_j: o.torque_j };
+        fn pair(&mut self, slot: usize, j: usize, o: &SlotOut) {
+            self.force[j - self.a] -= o.force;
+            self.torque[j - self.a] += o.torque_j;
+            if self.keep {
+                self.pair_out[slot - self.p0] = PairOut { force: o.force };
+            }
         }
         #[inline(always)]
         fn done(&mut self, g: usize, f: Vec3, t: Vec3) {
-            self.force[g - self.a] = f;
-            self.torque[g - self.a] = t;
+            self.force[g - self.a] += f;
+            self.torque[g - self.a] += t;
         }
     }
     let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
     let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
-    let mut sink = Leaf { pair_out, p0, force, torque, a };
+    let mut sink = Slab { pair_out, p0, force, torque, a, keep };
     c.grains::<W>(a, b, pair_history, p0, wall_history, wall_out, w0, &mut sink);
 }
 
-/// [`leaf_sweep`] compiled for AVX2.
+/// [`slab_sweep`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn leaf_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
-    leaf_sweep::<crate::contact::lanes::F4x, L>(c, a, b, s)
+fn slab_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
+    slab_sweep::<crate::contact::lanes::F4x, L>(c, a, b, keep, s)
 }
 
 /// Whether the contact sweeps may use their AVX2 copies (when the processor has AVX2); on by
@@ -763,16 +735,16 @@ pub fn uses_avx2() -> bool {
     false
 }
 
-/// [`leaf_sweep`], in its AVX2 copy when [`uses_avx2`]: the VEX encoding saves the register
-/// copies of the SSE2 baseline (5 % of a one-thread step on the packed box, `sablier bench skip`).
-fn leaf<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, s: Slots) {
+/// [`slab_sweep`], in its AVX2 copy when [`uses_avx2`]: the lanes in AVX registers instead of
+/// arrays (`sablier bench skip` shows the saving); the same operations, so the same bits.
+fn slab<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
     #[cfg(target_arch = "x86_64")]
     if uses_avx2() {
         // SAFETY: the processor supports AVX2 (checked just above).
-        unsafe { leaf_sweep_avx2(c, a, b, s) };
+        unsafe { slab_sweep_avx2(c, a, b, keep, s) };
         return;
     }
-    leaf_sweep::<F4, L>(c, a, b, s)
+    slab_sweep::<F4, L>(c, a, b, keep, s)
 }
 
 /// Where [`Ctx::grains`] hands its results.
@@ -909,55 +881,67 @@ impl<L: ContactLaw> Ctx<'_, L> {
     }
 }
 
-/// The one-thread force evaluation: every grain through [`Ctx::grain`], adding the `j` parts
-/// straight into the later grains (`s` covers all grains and slots; `pair_out` is filled only
-/// when `keep_pair_forces`).
-#[inline(always)]
-fn serial_sweep<W: Wide, L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
-    /// The `j` parts straight into the later grains, the own sums added when each grain is done.
-    struct Serial<'s> {
-        pair_out: &'s mut [PairOut],
-        force: &'s mut [Vec3],
-        torque: &'s mut [Vec3],
-        keep: bool,
-    }
-    impl Sink for Serial<'_> {
-        #[inline(always)]
-        fn pair(&mut self, slot: usize, j: usize, o: &SlotOut) {
-            self.force[j] -= o.force;
-            self.torque[j] += o.torque_j;
-            if self.keep {
-                self.pair_out[slot] = PairOut { force: o.force, torque_j: o.torque_j };
-            }
-        }
-        #[inline(always)]
-        fn done(&mut self, g: usize, f: Vec3, t: Vec3) {
-            self.force[g] += f;
-            self.torque[g] += t;
-        }
-    }
-    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
-    let n = force.len();
-    let mut sink = Serial { pair_out, force, torque, keep: keep_pair_forces };
-    ctx.grains::<W>(0, n, pair_history, 0, wall_history, wall_out, 0, &mut sink);
+/// The arrays of a force evaluation as raw parts, so that the tasks of one colour can each take
+/// their disjoint pieces ([`contact_forces`]).
+struct Shared {
+    force: *mut Vec3,
+    torque: *mut Vec3,
+    pair_history: *mut TangentialHistory,
+    pair_out: *mut PairOut,
+    wall_history: *mut TangentialHistory,
+    wall_out: *mut SlotOut,
+    /// Whether the history and pair-output arrays are there (not empty).
+    history: bool,
+    keep: bool,
 }
 
-/// [`serial_sweep`] compiled for AVX2 (see [`leaf`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn serial_sweep_avx2<L: ContactLaw>(ctx: &Ctx<L>, s: Slots, keep_pair_forces: bool) {
-    serial_sweep::<crate::contact::lanes::F4x, L>(ctx, s, keep_pair_forces)
+// SAFETY: the tasks that share a `Shared` touch disjoint index ranges of its arrays (see
+// `contact_forces`), and the arrays outlive the tasks (they are borrowed for the whole call).
+unsafe impl Send for Shared {}
+unsafe impl Sync for Shared {}
+
+impl Shared {
+    /// The pieces of slab `a..b` whose grain window ends at `e`: forces and torques of grains
+    /// `a..e`, the slots of grains `a..b`.
+    ///
+    /// # Safety
+    /// No other live piece overlaps these ranges, and they lie inside the arrays.
+    unsafe fn slab<L>(&self, c: &Ctx<L>, a: usize, b: usize, e: usize) -> Slots<'_> {
+        let (p0, p1) = (c.pair_start[a] as usize, c.pair_start[b] as usize);
+        let (w0, w1) = (c.wall_start[a] as usize, c.wall_start[b] as usize);
+        let piece = |ptr: *mut TangentialHistory, lo: usize, hi: usize, there: bool| {
+            if there { unsafe { std::slice::from_raw_parts_mut(ptr.add(lo), hi - lo) } } else { &mut [][..] }
+        };
+        unsafe {
+            Slots {
+                pair_history: piece(self.pair_history, p0, p1, self.history),
+                pair_out: if self.keep {
+                    std::slice::from_raw_parts_mut(self.pair_out.add(p0), p1 - p0)
+                } else {
+                    &mut [][..]
+                },
+                wall_history: piece(self.wall_history, w0, w1, self.history),
+                wall_out: std::slice::from_raw_parts_mut(self.wall_out.add(w0), w1 - w0),
+                force: std::slice::from_raw_parts_mut(self.force.add(a), e - a),
+                torque: std::slice::from_raw_parts_mut(self.torque.add(a), e - a),
+            }
+        }
+    }
 }
 
 /// Rebuild the neighbour list of the spheres `p` if needed (sorting them by cell when `sort`),
 /// evaluate every contact, and sum forces and torques per sphere into `p.force` and `p.torque`.
 ///
-/// Each sphere's total is, in this order of floating-point additions: the contributions it
-/// receives as the second grain `j` of a pair, in slot order, starting from zero; plus the sum of
-/// its own pair slots (as `i`) and wall slots, in slot order (see [`own_contacts`]). On several
-/// threads the first pass computes the own sums in parallel and a second gathers the `j` parts
-/// through the incidence lists; on one thread a single pass adds the `j` parts straight into the
-/// later grains as it goes, which is the same sequence of additions: the same bits.
+/// The grains are cut into slabs of consecutive indices ([`NeighbourList::slabs`]) such that the
+/// pairs of slab `k` reach only slabs `k` and `k + 1`. The even slabs run at once, each adding the
+/// `j` part of every pair straight into `j` and each grain's own sum (its pair slots, then its wall
+/// slots, in slot order, four pair slots at a time in lanes) into the grain when it is done; then
+/// the odd slabs. A sphere's total is therefore, in this order of floating-point additions starting
+/// from zero, each group in slot order: in an odd slab, the `j` parts from the slab before, then
+/// those from lower grains of its own slab, then its own sum; in an even slab, the `j` parts from
+/// lower grains of its own slab, its own sum, then the `j` parts from the slab before (which is odd
+/// and runs second). A fixed order set by the slabs, which depend on the pair list alone: the same
+/// bits on any number of threads.
 #[allow(clippy::too_many_arguments)]
 fn contact_forces<L: ContactLaw>(
     law: &L,
@@ -979,6 +963,7 @@ fn contact_forces<L: ContactLaw>(
     }
     let n = p.len();
     nl.ensure_pair_start(n);
+    nl.ensure_slabs(n);
     let Scratch { pair_out, wall_out, views } = scratch;
     wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
     views.resize(n, GrainView::default());
@@ -990,45 +975,46 @@ fn contact_forces<L: ContactLaw>(
         });
     }
     let views = &**views;
-    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, .. } = &mut *nl;
+    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, .. } = &mut *nl;
     let Particles { force, torque, .. } = &mut *p;
     let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
-    if rayon::current_num_threads() == 1 {
-        if keep_pair_forces {
-            pair_out.resize(ctx.pairs.len(), PairOut::default());
-        } else {
-            pair_out.clear();
-        }
-        force.iter_mut().for_each(|f| *f = Vec3::zeros());
-        torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-        let s = Slots { pair_history, pair_out, wall_history, wall_out, force, torque };
-        #[cfg(target_arch = "x86_64")]
-        if uses_avx2() {
-            // SAFETY: the processor supports AVX2 (checked just above).
-            unsafe { serial_sweep_avx2(&ctx, s, keep_pair_forces) };
-            return;
-        }
-        serial_sweep::<F4, L>(&ctx, s, keep_pair_forces);
-        return;
+    if keep_pair_forces {
+        pair_out.resize(ctx.pairs.len(), PairOut::default());
+    } else {
+        pair_out.clear();
     }
-    pair_out.resize(ctx.pairs.len(), PairOut::default());
-    let slots = Slots { pair_history, pair_out, wall_history, wall_out, force, torque };
-    own_contacts(&ctx, 0, n, slots);
-    let (pair_out, nl) = (&**pair_out, &*nl);
-    force.par_iter_mut().zip(torque.par_iter_mut()).enumerate().with_min_len(512).for_each(|(g, (f, t))| {
-        let mut fsum = Vec3::zeros();
-        let mut tsum = Vec3::zeros();
-        // The slots where g is j come first in its incidence list (their i is lower, so their
-        // slots are), then those where it is i: stop at the first of those.
-        for &code in &nl.incidence[nl.incidence_start[g] as usize..nl.incidence_start[g + 1] as usize] {
-            if code & 1 == 0 {
-                break;
-            }
-            let o = &pair_out[(code >> 1) as usize];
-            fsum -= o.force;
-            tsum += o.torque_j;
-        }
-        *f = fsum + *f;
-        *t = tsum + *t;
-    });
+    force.iter_mut().for_each(|f| *f = Vec3::zeros());
+    torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+    let slabs = &*slabs;
+    let m = slabs.len() - 1;
+    let shared = Shared {
+        force: force.as_mut_ptr(),
+        torque: torque.as_mut_ptr(),
+        pair_history: pair_history.as_mut_ptr(),
+        pair_out: pair_out.as_mut_ptr(),
+        wall_history: wall_history.as_mut_ptr(),
+        wall_out: wall_out.as_mut_ptr(),
+        history: L::HAS_HISTORY,
+        keep: keep_pair_forces,
+    };
+    debug_assert!(
+        !L::HAS_HISTORY || (pair_history.len() == ctx.pairs.len() && wall_history.len() == ctx.wall_pairs.len())
+    );
+    // Even slabs, then odd ones. Slab k adds into its own grains and those of slab k + 1 (every j of
+    // its pairs lies there, by construction of the slabs), so the slabs of one colour write
+    // disjoint grain windows [b_k, b_{k+2}) and run in parallel. Every grain then receives, in this
+    // order whatever the number of threads: the `j` parts from its own slab and its own sum (in slot
+    // order), then (for the grains of an odd slab's successor) those of the slab before. The same
+    // additions in the same order on any number of threads.
+    for colour in 0..2 {
+        let tasks = (m + 1 - colour) / 2;
+        (0..tasks).into_par_iter().for_each(|t| {
+            let k = colour + 2 * t;
+            let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
+            // SAFETY: within one colour the grain windows a..e of the tasks are disjoint (slab k's
+            // window ends where slab k + 2's begins), as are their slot ranges (their own slabs).
+            let s = unsafe { shared.slab(&ctx, a, b, e) };
+            slab(&ctx, a, b, keep_pair_forces, s);
+        });
+    }
 }

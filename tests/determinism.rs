@@ -59,3 +59,29 @@ fn clumps_give_the_same_bits_on_one_and_two_threads() {
     assert_eq!(one, final_state(2, Shape::Dimer));
     assert_eq!(one, final_state(3, Shape::Dimer));
 }
+
+/// The force evaluation runs in slabs of at least 1,024 grains (even slabs in parallel, then odd
+/// ones): the scenes above fit in one slab. A packed box of 6,000 grains (FCC, all in contact,
+/// walls, friction) has several slabs per colour, so 2 and 3 threads really run slabs at once.
+#[test]
+fn several_slabs_give_the_same_bits_on_one_two_and_three_threads() {
+    use sablier::contact::ThesisContact;
+    use sablier::integrate::Integrator;
+    use sablier::{Vec3, World};
+    let run = |threads: usize| -> (Vec<u64>, usize) {
+        let (p, walls) = sablier::testing::packed_box(6_000, 5);
+        let mut w =
+            World::new(p, walls, ThesisContact::THESIS, Vec3::new(0.0, 0.0, -10.0), 1e-6, Integrator::default(), 1e-3)
+                .unwrap();
+        w.sort_grains = true;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| w.run_steps(200)).unwrap();
+        let p = &w.particles;
+        let bits = p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits);
+        (bits.collect(), w.neighbours.slabs.len() - 1)
+    };
+    let (one, slabs) = run(1);
+    assert!(slabs >= 4, "the test needs two slabs per colour at least: {slabs}");
+    assert!(one == run(2).0, "2 threads differ from 1");
+    assert!(one == run(3).0, "3 threads differ from 1");
+}
