@@ -8,8 +8,8 @@
 //! The list also owns the contact history: one [`TangentialHistory`] slot per pair, in the world
 //! frame, keyed by the pair of stable grain ids, carried across rebuilds, created fresh on first
 //! touch and reset when the contact opens (the reset is done by the step). And it owns the
-//! incidence lists that let each grain sum its contacts in a fixed order, so results do not
-//! depend on the number of threads.
+//! incidence lists (each grain's pair slots) and the slabs of the force evaluation, which fix the
+//! order of every grain's sum, so results do not depend on the number of threads.
 
 use crate::contact::TangentialHistory;
 use crate::walls::Wall;
