@@ -429,6 +429,7 @@ impl<L: ContactLaw> World<L> {
             + b(&n.incidence_start)
             + b(&n.incidence)
             + b(&n.wall_start)
+            + b(&n.slabs)
             + n.reference_len() * std::mem::size_of::<Vec3>()
             + b(&self.pair_out)
             + b(&self.wall_out)
