@@ -835,8 +835,7 @@ pub fn skip_history(grains: usize, steps: u64) -> Result<(Skip, f64), Error> {
 }
 
 /// Observers not asked for cost nothing: the per-contact forces kept at every step for a
-/// grain-contact output (`output.grain_contacts`) against not kept, on one thread (several
-/// threads keep them anyway, as the second pass of the force sum reads them).
+/// grain-contact output (`output.grain_contacts`) against not kept, on one thread.
 pub fn skip_pair_forces(grains: usize, steps: u64) -> Result<Skip, Error> {
     let skipping = packed_world(grains)?;
     let mut doing = skipping.clone();

@@ -122,10 +122,10 @@ pub struct World<L: ContactLaw> {
     wall_out: Vec<SlotOut>,
     #[serde(skip)]
     views: Vec<GrainView>,
-    /// Keep every pair's force of the last evaluation for [`World::grain_contacts`]. Without it, a
-    /// one-thread evaluation adds the pair forces straight into the grains (same summation order,
-    /// so the same bits as the gather of the parallel path) and keeps none. Not serialised: the run
-    /// sets it from its scene.
+    /// Keep every pair's force of the last evaluation for [`World::grain_contacts`]. Without it the
+    /// evaluation adds the pair forces straight into the grains and keeps none; with it, they are
+    /// also stored (the same additions: the same bits). Not serialised: the run sets it from its
+    /// scene.
     #[serde(skip)]
     pub keep_pair_forces: bool,
     /// The member spheres of clump bodies, when the grains are clumps (see [`crate::clump`]): the
@@ -480,9 +480,8 @@ impl<L: ContactLaw> World<L> {
     }
 
     /// Every grain-grain contact at the last force evaluation: the two grain ids, the contact
-    /// point (m) and the force on the first grain (N). Needs [`World::keep_pair_forces`] when the
-    /// evaluation ran on one thread (otherwise the pair forces were added to the grains and not
-    /// kept, and this is empty).
+    /// point (m) and the force on the first grain (N). Needs [`World::keep_pair_forces`] (otherwise
+    /// the pair forces were added to the grains and not kept, and this is empty).
     pub fn grain_contacts(&self) -> Vec<ContactRecord> {
         let p = self.contact_spheres();
         self.neighbours
