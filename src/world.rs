@@ -543,17 +543,6 @@ struct LaneInput<T> {
     w: V3<T>,
 }
 
-impl<T: Lane> LaneInput<T> {
-    #[inline(always)]
-    fn set(&mut self, k: usize, g: &GrainView) {
-        self.x.set(k, &g.x);
-        self.r.set(k, g.r);
-        self.v.set(k, &g.v);
-        self.m.set(k, g.m);
-        self.w.set(k, &g.w);
-    }
-}
-
 /// What a group of pair slots gives: force on `i` (N), torques on `i` and `j` (N m), per lane.
 struct LaneOutput<T> {
     force: V3<T>,
@@ -768,8 +757,8 @@ fn gather<W: Wide>(views: &[GrainView], idx: [usize; 4]) -> LaneInput<W> {
 
 impl<L: ContactLaw> Ctx<'_, L> {
     /// The own contacts of grains `a..b`: their pair slots (those where the grain is `i`) in slot
-    /// order, four at a time in lanes across grain boundaries (a last group of 2-3 padded with
-    /// copies of its last slot, a last single slot alone), each grain's wall slots after its pair
+    /// order, four at a time in lanes across grain boundaries (a last group of 1-3 padded with
+    /// copies of its last slot), each grain's wall slots after its pair
     /// slots. Hands every pair result to `sink.pair` and every grain's sum, started from zero and
     /// added in slot order, to `sink.done`. Each lane performs the operations of the one-slot
     /// kernel, so how the slots fall into groups does not change any bit. The history and
@@ -811,7 +800,7 @@ impl<L: ContactLaw> Ctx<'_, L> {
         }
         let end = self.pair_start[b] as usize;
         let mut slot = self.pair_start[a] as usize;
-        while slot + 2 <= end {
+        while slot < end {
             let n = (end - slot).min(4);
             let ls = [slot, slot + 1.min(n - 1), slot + 2.min(n - 1), slot + 3.min(n - 1)];
             let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
@@ -855,25 +844,6 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 sink.pair(slot + k, js[k], &o);
             }
             slot += n;
-        }
-        if slot < end {
-            let (i, j) = (self.pairs[slot][0] as usize, self.pairs[slot][1] as usize);
-            while g < i {
-                finish!();
-            }
-            let hist = if L::HAS_HISTORY { &mut pair_history[slot - p0] } else { &mut none };
-            let (mut ai, mut bj) = (LaneInput::<f64>::default(), LaneInput::<f64>::default());
-            ai.set(0, &self.views[i]);
-            bj.set(0, &self.views[j]);
-            let mut h = LaneHistory::<f64> { spring: V3::splat(&hist.spring), sliding: hist.sliding };
-            let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
-            if L::HAS_HISTORY {
-                *hist = TangentialHistory { spring: h.spring.get(0), sliding: h.sliding };
-            }
-            let o = SlotOut { force: o.force.get(0), torque_i: o.torque_i.get(0), torque_j: o.torque_j.get(0) };
-            f += o.force;
-            t += o.torque_i;
-            sink.pair(slot, j, &o);
         }
         while g < b {
             finish!();
