@@ -2,7 +2,7 @@
 //! against error. Each returns its table; the command prints it. Timings are ratios measured in
 //! one process (variants alternated on the same state), never asserted in tests.
 
-use crate::contact::{LiggghtsHertzHistory, ThesisContact};
+use crate::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
 use crate::integrate::Integrator;
 use crate::scene::{Law, Scene};
 use crate::testing::{head_on, packed_box};
@@ -42,25 +42,42 @@ pub struct ThreadsRow {
     pub identical: bool,
 }
 
-/// Throughput with 1, 2, ... `max_threads` threads on a packed box of `grains`, `steps` steps per
-/// round, 3 alternating rounds from the same state; and whether every count gives the same bits.
-pub fn threads(grains: usize, steps: u64, max_threads: usize) -> Result<Vec<ThreadsRow>, Error> {
-    let base = packed_world(grains)?;
+/// Throughput with 1, 2, ... `max_threads` threads on a packed box of `grains` (thesis law,
+/// Gear-5): see [`threads_on`].
+pub fn threads(grains: usize, steps: u64, rounds: usize, max_threads: usize) -> Result<Vec<ThreadsRow>, Error> {
+    threads_on(&packed_world(grains)?, steps, rounds, max_threads)
+}
+
+/// Throughput with 1, 2, ... `max_threads` threads from the state `base`: `rounds` rounds of
+/// `steps` steps per thread count, the counts alternating round by round so that a slow spell of
+/// the machine falls on all of them; each count's rate is that of its median round (a round that a
+/// neighbour's burst slowed does not move it). And whether every count ends with the same bits.
+pub fn threads_on<L: ContactLaw>(
+    base: &World<L>,
+    steps: u64,
+    rounds: usize,
+    max_threads: usize,
+) -> Result<Vec<ThreadsRow>, Error> {
     let counts: Vec<usize> = (1..=max_threads.max(1)).collect();
     let pools: Vec<rayon::ThreadPool> = counts.iter().map(|&t| pool(t)).collect::<Result<_, _>>()?;
-    let mut worlds: Vec<World<ThesisContact>> = counts.iter().map(|_| base.clone()).collect();
-    let mut time = vec![0.0; counts.len()];
-    for _ in 0..3 {
+    let mut worlds: Vec<World<L>> = counts.iter().map(|_| base.clone()).collect();
+    let mut times = vec![Vec::new(); counts.len()];
+    for _ in 0..rounds.max(1) {
         for (k, pool) in pools.iter().enumerate() {
             let w = &mut worlds[k];
             let start = Instant::now();
             pool.install(|| w.run_steps(steps))?;
-            time[k] += start.elapsed().as_secs_f64();
+            times[k].push(start.elapsed().as_secs_f64());
         }
     }
-    let work = 3.0 * steps as f64 * grains as f64;
+    let median = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let time: Vec<f64> = times.iter_mut().map(median).collect();
+    let work = steps as f64 * base.particles.len() as f64;
     let reference = worlds[0].particles.clone();
-    let same = |w: &World<ThesisContact>| {
+    let same = |w: &World<L>| {
         w.particles.id == reference.id
             && w.particles
                 .position

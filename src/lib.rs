@@ -49,7 +49,7 @@ pub mod walls;
 pub mod world;
 
 pub use error::Error;
-pub use particles::Particles;
+pub use particles::{Particles, ParticlesChunk};
 pub use world::World;
 
 /// A 3-vector of `f64` (units given where used).

@@ -119,12 +119,19 @@ enum BenchKind {
         /// Grains.
         #[arg(long, default_value_t = 20_000)]
         grains: usize,
-        /// Steps per round (3 rounds per thread count, alternating).
+        /// Steps per round.
         #[arg(long, default_value_t = 200)]
         steps: u64,
+        /// Rounds per thread count, the counts alternating; each count's rate is its median round's.
+        #[arg(long, default_value_t = 7)]
+        rounds: usize,
         /// Largest thread count (default: all cores).
         #[arg(long)]
         max_threads: Option<usize>,
+        /// Start from the world of this run checkpoint (e.g. `RUN/checkpoint.bin` of a hopper in
+        /// discharge) instead of the packed box; its grains, law, integrator and time step.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
     },
     /// Grain-steps per second and memory per grain for packed boxes of 1e3, 1e4 and 1e5 grains.
     Sizes {
@@ -174,7 +181,9 @@ fn main() {
             }),
         Command::Bench { what } => match what {
             BenchKind::Sort { grains, warmup, steps } => bench(grains, warmup, steps),
-            BenchKind::Threads { grains, steps, max_threads } => bench_threads(grains, steps, max_threads),
+            BenchKind::Threads { grains, steps, rounds, max_threads, checkpoint } => {
+                bench_threads(grains, steps, rounds, max_threads, checkpoint.as_deref())
+            }
             BenchKind::Sizes { grain_steps } => bench_sizes(grain_steps),
             BenchKind::Stability => bench_stability(),
             BenchKind::Accuracy => bench_accuracy(),
@@ -595,14 +604,35 @@ fn machine() -> String {
     format!("{cpu}, {cores} cores, {}", chrono_free_date())
 }
 
-fn bench_threads(grains: usize, steps: u64, max_threads: Option<usize>) -> Result<i32, Error> {
+fn bench_threads(
+    grains: usize,
+    steps: u64,
+    rounds: usize,
+    max_threads: Option<usize>,
+    checkpoint: Option<&Path>,
+) -> Result<i32, Error> {
     let max = max_threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    println!(
-        "bench threads: packed box of {grains} grains, thesis law, Gear-5, dt 1e-6 s, {steps} steps x 3 rounds ({})",
-        machine()
-    );
+    let what = match checkpoint {
+        None => format!("packed box of {grains} grains, thesis law, Gear-5, dt 1e-6 s"),
+        Some(path) => format!("the world of {}", path.display()),
+    };
+    println!("bench threads: {what}, {steps} steps x {rounds} rounds, median round ({})", machine());
+    let rows = match checkpoint {
+        None => sablier::bench::threads(grains, steps, rounds, max)?,
+        Some(path) => {
+            let (rows, about) = match checkpoint::read(path)? {
+                AnyRun::Thesis(run) => {
+                    (sablier::bench::threads_on(&run.world, steps, rounds, max)?, describe(&run.world))
+                }
+                AnyRun::Liggghts(run) => {
+                    (sablier::bench::threads_on(&run.world, steps, rounds, max)?, describe(&run.world))
+                }
+            };
+            println!("({about})");
+            rows
+        }
+    };
     println!("| threads | grain-steps/s | speed-up | efficiency | same bits as 1 thread |\n|---|---|---|---|---|");
-    let rows = sablier::bench::threads(grains, steps, max)?;
     for r in &rows {
         println!(
             "| {} | {:.3e} | {:.2} | {:.0} % | {} |",
@@ -614,6 +644,18 @@ fn bench_threads(grains: usize, steps: u64, max_threads: Option<usize>) -> Resul
         );
     }
     Ok(if rows.iter().all(|r| r.identical) { 0 } else { 1 })
+}
+
+/// Grains, law, integrator and time step of a world, for a table's heading.
+fn describe<L: ContactLaw>(w: &sablier::World<L>) -> String {
+    format!(
+        "{} grains, {} law, {:?}, dt {:.4e} s, t = {:.3} s",
+        w.particles.len(),
+        std::any::type_name::<L>().rsplit("::").next().unwrap_or("?"),
+        w.integrator,
+        w.dt,
+        w.time
+    )
 }
 
 fn bench_sizes(grain_steps: f64) -> Result<i32, Error> {

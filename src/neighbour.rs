@@ -74,18 +74,49 @@ pub struct NeighbourList {
 /// layers of sorted grains, small enough for tens of slabs per colour at 1e5 grains.
 pub const MIN_SLAB: usize = 256;
 
-/// Contact history taken from the slots before a rebuild, keyed by grain ids.
+/// The slots of the list before a rebuild with their contact history, indexed by the grain
+/// indices of that build.
 struct Carry {
-    pair_keys: Vec<u64>,
+    pairs: Vec<[u32; 2]>,
+    pair_start: Vec<u32>,
     pair_history: Vec<TangentialHistory>,
-    wall_keys: Vec<u64>,
+    wall_pairs: Vec<[u32; 2]>,
+    wall_start: Vec<u32>,
     wall_history: Vec<TangentialHistory>,
 }
 
-fn pair_key(ids: &[u32], a: u32, b: u32) -> u64 {
-    let (x, y) = (ids[a as usize], ids[b as usize]);
-    let (lo, hi) = if x < y { (x, y) } else { (y, x) };
-    ((lo as u64) << 32) | hi as u64
+impl Carry {
+    /// The history of the old pair of grains `a` and `b` (old indices, either order), in the
+    /// orientation of `a` relative to `b`; new if they were no pair. A pair's spring is the
+    /// displacement of its first grain (the lower index) relative to its second, so a pair whose
+    /// order flips gets its spring negated, not reversed in effect.
+    fn pair(&self, a: usize, b: usize) -> TangentialHistory {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        if lo + 1 < self.pair_start.len() {
+            for k in self.pair_start[lo] as usize..self.pair_start[lo + 1] as usize {
+                if self.pairs[k][1] as usize == hi {
+                    let mut h = self.pair_history[k];
+                    if a > b {
+                        h.spring = -h.spring;
+                    }
+                    return h;
+                }
+            }
+        }
+        TangentialHistory::NEW
+    }
+
+    /// The history of the old slot of grain `a` (old index) with wall `w`; new if there was none.
+    fn wall(&self, a: usize, w: u32) -> TangentialHistory {
+        if a + 1 < self.wall_start.len() {
+            for k in self.wall_start[a] as usize..self.wall_start[a + 1] as usize {
+                if self.wall_pairs[k][1] == w {
+                    return self.wall_history[k];
+                }
+            }
+        }
+        TangentialHistory::NEW
+    }
 }
 
 impl NeighbourList {
@@ -102,18 +133,26 @@ impl NeighbourList {
     /// True when the list must be rebuilt: some grain moved more than half the skin since the
     /// last build, the grain count changed, or the list was marked stale.
     pub fn needs_rebuild(&self, particles: &Particles) -> bool {
-        if self.stale || self.reference.len() != particles.len() {
+        if !self.tracks(particles.len()) {
             return true;
         }
-        let half2 = 0.25 * self.skin * self.skin;
         // In chunks without a per-grain early exit: rayon's `any` checks a shared flag per item,
         // which costs more than the test itself.
-        particles
-            .position
-            .par_chunks(4096)
-            .zip(self.reference.par_chunks(4096))
-            .with_min_len(4)
-            .any(|(c, r)| c.iter().zip(r).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2)))
+        particles.position.par_chunks(4096).enumerate().with_min_len(4).any(|(k, c)| self.moved(4096 * k, c))
+    }
+
+    /// True when the list is up to date for `n` grains except perhaps for their motion since the
+    /// build: then [`Self::moved`] tells whether they moved too far.
+    pub fn tracks(&self, n: usize) -> bool {
+        !self.stale && self.reference.len() == n
+    }
+
+    /// True when one of the grains `start .. start + positions.len()`, now at `positions` (m), moved
+    /// more than half the skin since the last build. Needs [`Self::tracks`].
+    pub fn moved(&self, start: usize, positions: &[Vec3]) -> bool {
+        let half2 = 0.25 * self.skin * self.skin;
+        let reference = &self.reference[start..start + positions.len()];
+        positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
     }
 
     /// Derive [`Self::pair_start`] for `n` grains from the sorted pairs, unless it is there already
@@ -173,10 +212,10 @@ impl NeighbourList {
     }
 
     /// Rebuild the pair and wall lists from the current positions, carrying the history of pairs
-    /// that persist (matched by grain ids).
+    /// that persist.
     pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall]) {
-        let carry = self.carry(particles);
-        self.build(particles, walls, carry);
+        let carry = self.carry(particles.len());
+        self.build(particles, walls, carry, None);
     }
 
     /// Like [`Self::rebuild`], but first reorder the grains by cell (z-major order of the cells of
@@ -196,16 +235,22 @@ impl NeighbourList {
                     | ((c.y.max(0.0) as u64 & 0x1f_ffff) << 21)
                     | (c.x.max(0.0) as u64 & 0x1f_ffff)
             };
-            order.sort_unstable_by_key(|&i| (key(&particles.position[i]), particles.id[i]));
+            // Ids are unique, so the keys are: the parallel unstable sort has one result.
+            let mut keyed: Vec<(u64, u32, u32)> = (0..n)
+                .into_par_iter()
+                .with_min_len(PAR_MIN)
+                .map(|i| (key(&particles.position[i]), particles.id[i], i as u32))
+                .collect();
+            keyed.par_sort_unstable();
+            order = keyed.par_iter().map(|k| k.2 as usize).collect();
         }
         self.rebuild_reordered(particles, walls, &order);
     }
 
     /// Remove the grains flagged in `remove` (one flag per grain) and rebuild, carrying the history
-    /// of the pairs between the grains that stay. The history must be keyed by the ids of the grains
-    /// *before* the removal shifts the indices, which a later rebuild could no longer do.
+    /// of the pairs between the grains that stay.
     pub fn rebuild_removing(&mut self, particles: &mut Particles, walls: &[Wall], remove: &[bool]) {
-        let carry = self.carry(particles);
+        let carry = self.carry(particles.len());
         particles.remove(remove);
         if !self.group.is_empty() {
             let mut k = 0;
@@ -214,112 +259,100 @@ impl NeighbourList {
                 !remove[k - 1]
             });
         }
-        self.build(particles, walls, carry);
+        let kept: Vec<usize> = (0..remove.len()).filter(|&i| !remove[i]).collect();
+        self.build(particles, walls, carry, Some(&kept));
     }
 
     /// Reorder the grains (new grain k is old grain `order[k]`) and rebuild, carrying the history.
     pub fn rebuild_reordered(&mut self, particles: &mut Particles, walls: &[Wall], order: &[usize]) {
-        let carry = self.carry(particles);
+        let carry = self.carry(particles.len());
         particles.permute(order);
         if !self.group.is_empty() {
             self.group = order.iter().map(|&i| self.group[i]).collect();
         }
-        self.build(particles, walls, carry);
+        self.build(particles, walls, carry, Some(order));
     }
 
-    /// The history of the current slots, keyed by grain ids (before any reordering). A pair's
-    /// spring is the displacement of its first grain relative to its second; it is carried in the
-    /// convention "first = lower id", so that a pair whose index order flips in a reordering gets
-    /// its spring negated, not reversed in effect.
-    fn carry(&mut self, particles: &Particles) -> Carry {
-        // Nothing to carry without history, or when it was not kept (the law had none).
+    /// The current slots and their history, for the build that replaces them, `n` being the
+    /// number of grains before any removal or reordering. None without history to carry (the law
+    /// has none, or it was not kept).
+    fn carry(&mut self, n: usize) -> Option<Carry> {
         if !self.keep_history
             || self.pair_history.len() != self.pairs.len()
             || self.wall_history.len() != self.wall_pairs.len()
         {
-            return Carry {
-                pair_keys: Vec::new(),
-                pair_history: Vec::new(),
-                wall_keys: Vec::new(),
-                wall_history: Vec::new(),
-            };
+            return None;
         }
-        let pair_keys: Vec<u64> = self.pairs.iter().map(|p| pair_key(&particles.id, p[0], p[1])).collect();
-        let mut pair_history = std::mem::take(&mut self.pair_history);
-        for (h, p) in pair_history.iter_mut().zip(&self.pairs) {
-            if particles.id[p[0] as usize] > particles.id[p[1] as usize] {
-                h.spring = -h.spring;
-            }
-        }
-        let wall_keys: Vec<u64> =
-            self.wall_pairs.iter().map(|p| ((particles.id[p[0] as usize] as u64) << 32) | p[1] as u64).collect();
-        Carry { pair_keys, pair_history, wall_keys, wall_history: std::mem::take(&mut self.wall_history) }
+        self.ensure_pair_start(n);
+        Some(Carry {
+            pairs: std::mem::take(&mut self.pairs),
+            pair_start: std::mem::take(&mut self.pair_start),
+            pair_history: std::mem::take(&mut self.pair_history),
+            wall_pairs: std::mem::take(&mut self.wall_pairs),
+            wall_start: std::mem::take(&mut self.wall_start),
+            wall_history: std::mem::take(&mut self.wall_history),
+        })
     }
 
-    fn build(&mut self, particles: &Particles, walls: &[Wall], carry: Carry) {
+    /// Build the lists for the grains `particles`, whose grain `k` was grain `old_of[k]` of the
+    /// `carry` (the same index without `old_of`), carrying the history of the slots that persist.
+    fn build(&mut self, particles: &Particles, walls: &[Wall], carry: Option<Carry>, old_of: Option<&[usize]>) {
         let n = particles.len();
-        let Carry {
-            pair_keys: old_keys,
-            pair_history: old_pair_history,
-            wall_keys: old_wall_keys,
-            wall_history: old_wall_history,
-        } = carry;
-
+        let old = |k: usize| old_of.map_or(k, |o| o[k]);
         self.pairs = build_pairs(particles, self.skin);
         if !self.group.is_empty() {
             let group = &self.group;
             self.pairs.retain(|p| group[p[0] as usize] != group[p[1] as usize]);
         }
-        // Old keys are sorted when the grain order is unchanged; sort a permutation to be safe.
         self.pair_history.clear();
-        let mut order: Vec<usize> = (0..old_keys.len()).collect();
-        order.sort_unstable_by_key(|&k| old_keys[k]);
-        let sorted_keys: Vec<u64> = order.iter().map(|&k| old_keys[k]).collect();
         if self.keep_history {
-            self.pair_history = self
-                .pairs
-                .iter()
-                .map(|p| match sorted_keys.binary_search(&pair_key(&particles.id, p[0], p[1])) {
-                    Ok(pos) => {
-                        let mut h = old_pair_history[order[pos]];
-                        if particles.id[p[0] as usize] > particles.id[p[1] as usize] {
-                            h.spring = -h.spring;
-                        }
-                        h
-                    }
-                    Err(_) => TangentialHistory::NEW,
-                })
-                .collect();
+            self.pair_history = match &carry {
+                Some(c) => self
+                    .pairs
+                    .par_iter()
+                    .with_min_len(PAR_MIN)
+                    .map(|p| c.pair(old(p[0] as usize), old(p[1] as usize)))
+                    .collect(),
+                None => vec![TangentialHistory::NEW; self.pairs.len()],
+            };
         }
 
-        // Wall candidates.
-        self.wall_pairs.clear();
-        self.wall_start.clear();
-        self.wall_start.push(0);
-        for i in 0..n {
-            for (w, wall) in walls.iter().enumerate() {
-                if wall.enabled
-                    && (self.all_wall_candidates
-                        || wall.shape.gap(&particles.position[i], particles.radius[i]) < self.skin)
-                {
-                    self.wall_pairs.push([i as u32, w as u32]);
+        // Wall candidates, per chunk of grains in parallel, then concatenated in grain order.
+        let all = self.all_wall_candidates;
+        let skin = self.skin;
+        let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
+            .into_par_iter()
+            .map(|c| {
+                let mut out = Vec::new();
+                for i in c * PAR_MIN..((c + 1) * PAR_MIN).min(n) {
+                    for (w, wall) in walls.iter().enumerate() {
+                        if wall.enabled && (all || wall.shape.gap(&particles.position[i], particles.radius[i]) < skin) {
+                            out.push([i as u32, w as u32]);
+                        }
+                    }
                 }
-            }
-            self.wall_start.push(self.wall_pairs.len() as u32);
+                out
+            })
+            .collect();
+        self.wall_pairs.clear();
+        self.wall_pairs.reserve(per_chunk.iter().map(Vec::len).sum());
+        per_chunk.iter().for_each(|c| self.wall_pairs.extend_from_slice(c));
+        self.wall_start.clear();
+        self.wall_start.resize(n + 1, 0);
+        for p in &self.wall_pairs {
+            self.wall_start[p[0] as usize + 1] += 1;
         }
-        let mut worder: Vec<usize> = (0..old_wall_keys.len()).collect();
-        worder.sort_unstable_by_key(|&k| old_wall_keys[k]);
-        let wsorted: Vec<u64> = worder.iter().map(|&k| old_wall_keys[k]).collect();
+        for k in 0..n {
+            self.wall_start[k + 1] += self.wall_start[k];
+        }
         self.wall_history.clear();
         if self.keep_history {
-            self.wall_history = self
-                .wall_pairs
-                .iter()
-                .map(|p| match wsorted.binary_search(&(((particles.id[p[0] as usize] as u64) << 32) | p[1] as u64)) {
-                    Ok(pos) => old_wall_history[worder[pos]],
-                    Err(_) => TangentialHistory::NEW,
-                })
-                .collect();
+            self.wall_history = match &carry {
+                Some(c) => {
+                    self.wall_pairs.par_iter().with_min_len(PAR_MIN).map(|p| c.wall(old(p[0] as usize), p[1])).collect()
+                }
+                None => vec![TangentialHistory::NEW; self.wall_pairs.len()],
+            };
         }
 
         // Incidence lists (counting sort by grain), slots in increasing order per grain.
@@ -349,6 +382,9 @@ impl NeighbourList {
         self.stale = false;
     }
 }
+
+/// Grains (or pairs) per task of the parallel loops of a build.
+const PAR_MIN: usize = 512;
 
 /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted, by cell binning.
 pub fn build_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
@@ -395,43 +431,48 @@ pub fn build_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
         members[fill[c] as usize] = i as u32;
         fill[c] += 1;
     }
-    let per_grain: Vec<Vec<u32>> = (0..n)
+    // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] uses the same grid unless
+    // it had to be coarsened) are listed in increasing order.
+    let in_cell_order = members.windows(2).all(|w| w[0] < w[1]);
+    // Per chunk of grains in parallel, each grain's partners in increasing order, then the chunks
+    // concatenated in grain order: sorted pairs, the same on any number of threads.
+    let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
         .into_par_iter()
-        .with_min_len(256)
-        .map(|i| {
-            let pi = particles.position[i];
-            let ri = particles.radius[i];
-            let c = cell_of(&pi);
+        .map(|chunk| {
             let mut out = Vec::new();
-            for dz in -1i64..=1 {
-                for dy in -1i64..=1 {
-                    for dx in -1i64..=1 {
-                        let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
-                        if x < 0 || y < 0 || z < 0 || x >= dims.x as i64 || y >= dims.y as i64 || z >= dims.z as i64 {
-                            continue;
-                        }
-                        let f = flat([x as usize, y as usize, z as usize]);
-                        for &j in &members[start[f] as usize..start[f + 1] as usize] {
+            for i in chunk * PAR_MIN..((chunk + 1) * PAR_MIN).min(n) {
+                let first = out.len();
+                let pi = particles.position[i];
+                let ri = particles.radius[i];
+                let c = cell_of(&pi);
+                let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims.x - 1));
+                for z in c[2].saturating_sub(1)..=(c[2] + 1).min(dims.z - 1) {
+                    for y in c[1].saturating_sub(1)..=(c[1] + 1).min(dims.y - 1) {
+                        // The three cells x0..=x1 of a row are consecutive in `members`.
+                        let row = &members[start[flat([x0, y, z])] as usize..start[flat([x1, y, z]) + 1] as usize];
+                        // In cell order the row is in increasing order: skip the members up to
+                        // `i` at once rather than test each (a test the branch predictor cannot
+                        // learn when the grains are not sorted).
+                        let row = if in_cell_order { &row[row.partition_point(|&j| j as usize <= i)..] } else { row };
+                        for &j in row {
                             let j = j as usize;
-                            if j <= i {
+                            if !in_cell_order && j <= i {
                                 continue;
                             }
                             let cut = ri + particles.radius[j] + skin;
                             if (particles.position[j] - pi).norm_squared() < cut * cut {
-                                out.push(j as u32);
+                                out.push([i as u32, j as u32]);
                             }
                         }
                     }
                 }
+                out[first..].sort_unstable_by_key(|p| p[1]);
             }
-            out.sort_unstable();
             out
         })
         .collect();
-    let mut pairs = Vec::with_capacity(per_grain.iter().map(Vec::len).sum());
-    for (i, js) in per_grain.into_iter().enumerate() {
-        pairs.extend(js.into_iter().map(|j| [i as u32, j]));
-    }
+    let mut pairs = Vec::with_capacity(per_chunk.iter().map(Vec::len).sum());
+    per_chunk.iter().for_each(|c| pairs.extend_from_slice(c));
     pairs
 }
 

@@ -10,6 +10,7 @@
 
 use crate::{Error, Quat, Vec3};
 use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Orientation state, present only when the scene needs orientations (clumps, orientation
@@ -194,9 +195,9 @@ impl Particles {
 
     /// Reorder the grains: new grain k is old grain `order[k]` (a permutation of `0..len`).
     pub fn permute(&mut self, order: &[usize]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[usize]) {
             if v.len() == order.len() {
-                *v = order.iter().map(|&i| v[i]).collect();
+                *v = order.par_iter().with_min_len(512).map(|&i| v[i]).collect();
             }
         }
         for_each_array!(self, apply, order);
@@ -253,5 +254,182 @@ impl Particles {
         (0..self.len())
             .map(|i| self.position[i].cross(&(self.velocity[i] * self.mass[i])) + self.spin_angular_momentum(i))
             .sum()
+    }
+}
+
+/// The orientation arrays of a [`ParticlesChunk`].
+pub struct OrientationChunk<'a> {
+    /// Unit quaternions, body to world.
+    pub q: &'a mut [Quat],
+    /// `dq/dt` (1/s).
+    pub q1: &'a mut [Quat],
+    /// `d²q/dt²` (1/s²).
+    pub q2: &'a mut [Quat],
+    /// `d³q/dt³` (1/s³).
+    pub q3: &'a mut [Quat],
+    /// `d⁴q/dt⁴` (1/s⁴).
+    pub q4: &'a mut [Quat],
+}
+
+/// Grains `start .. start + len` of a [`Particles`], every array cut to that range (the units are
+/// those of the [`Particles`] fields): what one task of a per-grain parallel pass works on, so that
+/// the integrator's half step, the divergence check and the contact-view fill run in one pass
+/// instead of one each ([`Particles::chunks_mut`]).
+pub struct ParticlesChunk<'a> {
+    /// Index of the first grain of the chunk.
+    pub start: usize,
+    /// Positions (m).
+    pub position: &'a mut [Vec3],
+    /// Velocities (m/s).
+    pub velocity: &'a mut [Vec3],
+    /// Accelerations (m/s²).
+    pub acceleration: &'a mut [Vec3],
+    /// Jerks (m/s³).
+    pub jerk: &'a mut [Vec3],
+    /// Snaps (m/s⁴).
+    pub snap: &'a mut [Vec3],
+    /// Angular velocities, world frame (rad/s).
+    pub omega: &'a mut [Vec3],
+    /// `dω/dt` (rad/s²).
+    pub omega_d1: &'a mut [Vec3],
+    /// `d²ω/dt²` (rad/s³).
+    pub omega_d2: &'a mut [Vec3],
+    /// `d³ω/dt³` (rad/s⁴).
+    pub omega_d3: &'a mut [Vec3],
+    /// Orientations, when tracked.
+    pub orientation: Option<OrientationChunk<'a>>,
+    /// Radii (m).
+    pub radius: &'a [f64],
+    /// Masses (kg).
+    pub mass: &'a [f64],
+    /// Principal moments of inertia (kg m²).
+    pub inertia: &'a [Vec3],
+    /// Contact forces (N).
+    pub force: &'a mut [Vec3],
+    /// Contact torques, world frame (N m).
+    pub torque: &'a mut [Vec3],
+}
+
+impl ParticlesChunk<'_> {
+    /// Number of grains in the chunk.
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// True for a chunk without grains.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+}
+
+/// Base pointers of every per-grain array, to cut disjoint chunks from in parallel.
+struct ChunkSource<'a> {
+    n: usize,
+    size: usize,
+    mutable: [*mut Vec3; 11],
+    orientation: Option<[*mut Quat; 5]>,
+    radius: *const f64,
+    mass: *const f64,
+    inertia: *const Vec3,
+    _borrow: std::marker::PhantomData<&'a mut Particles>,
+}
+
+// SAFETY: the pointers come from one exclusive borrow of the particles (held by `_borrow`), and
+// `chunk` hands out disjoint index ranges only.
+unsafe impl Send for ChunkSource<'_> {}
+unsafe impl Sync for ChunkSource<'_> {}
+
+impl<'a> ChunkSource<'a> {
+    /// Chunk `k`: grains `k size .. min((k + 1) size, n)`.
+    ///
+    /// # Safety
+    /// No two live chunks may have the same `k`.
+    unsafe fn chunk(&self, k: usize) -> ParticlesChunk<'a> {
+        let start = k * self.size;
+        let len = self.size.min(self.n - start);
+        // SAFETY: every array holds `n` elements (checked in `chunks_mut`), `start + len <= n`, and
+        // the caller hands out each `k` once, so the ranges of live chunks are disjoint.
+        unsafe {
+            let m = |a: usize| std::slice::from_raw_parts_mut(self.mutable[a].add(start), len);
+            let q = |p: *mut Quat| std::slice::from_raw_parts_mut(p.add(start), len);
+            ParticlesChunk {
+                start,
+                position: m(0),
+                velocity: m(1),
+                acceleration: m(2),
+                jerk: m(3),
+                snap: m(4),
+                omega: m(5),
+                omega_d1: m(6),
+                omega_d2: m(7),
+                omega_d3: m(8),
+                force: m(9),
+                torque: m(10),
+                orientation: self.orientation.map(|o| OrientationChunk {
+                    q: q(o[0]),
+                    q1: q(o[1]),
+                    q2: q(o[2]),
+                    q3: q(o[3]),
+                    q4: q(o[4]),
+                }),
+                radius: std::slice::from_raw_parts(self.radius.add(start), len),
+                mass: std::slice::from_raw_parts(self.mass.add(start), len),
+                inertia: std::slice::from_raw_parts(self.inertia.add(start), len),
+            }
+        }
+    }
+}
+
+impl Particles {
+    /// The grains cut into consecutive chunks of `size` (the last one shorter), in parallel: one
+    /// pass over every array for per-grain work. Panics if the arrays differ in length (the scratch
+    /// force arrays must be there: [`Particles::restore_scratch`]) or `size` is 0.
+    pub fn chunks_mut(&mut self, size: usize) -> impl IndexedParallelIterator<Item = ParticlesChunk<'_>> {
+        assert!(size > 0, "chunk size 0");
+        let n = self.len();
+        let lengths = [
+            self.velocity.len(),
+            self.acceleration.len(),
+            self.jerk.len(),
+            self.snap.len(),
+            self.omega.len(),
+            self.omega_d1.len(),
+            self.omega_d2.len(),
+            self.omega_d3.len(),
+            self.force.len(),
+            self.torque.len(),
+            self.radius.len(),
+            self.mass.len(),
+            self.inertia.len(),
+        ];
+        let o_lengths =
+            self.orientation.as_ref().map_or([n; 5], |o| [o.q.len(), o.q1.len(), o.q2.len(), o.q3.len(), o.q4.len()]);
+        assert!(lengths.iter().chain(&o_lengths).all(|&l| l == n), "per-grain arrays of unequal length");
+        let source = ChunkSource {
+            n,
+            size,
+            mutable: [
+                self.position.as_mut_ptr(),
+                self.velocity.as_mut_ptr(),
+                self.acceleration.as_mut_ptr(),
+                self.jerk.as_mut_ptr(),
+                self.snap.as_mut_ptr(),
+                self.omega.as_mut_ptr(),
+                self.omega_d1.as_mut_ptr(),
+                self.omega_d2.as_mut_ptr(),
+                self.omega_d3.as_mut_ptr(),
+                self.force.as_mut_ptr(),
+                self.torque.as_mut_ptr(),
+            ],
+            orientation: self.orientation.as_mut().map(|o| {
+                [o.q.as_mut_ptr(), o.q1.as_mut_ptr(), o.q2.as_mut_ptr(), o.q3.as_mut_ptr(), o.q4.as_mut_ptr()]
+            }),
+            radius: self.radius.as_ptr(),
+            mass: self.mass.as_ptr(),
+            inertia: self.inertia.as_ptr(),
+            _borrow: std::marker::PhantomData,
+        };
+        // SAFETY: the range yields each chunk index once.
+        (0..n.div_ceil(size)).into_par_iter().map(move |k| unsafe { source.chunk(k) })
     }
 }

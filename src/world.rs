@@ -17,7 +17,7 @@ use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_ki
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::NeighbourList;
 use crate::walls::Wall;
-use crate::{Error, Particles, Vec3};
+use crate::{Error, Particles, ParticlesChunk, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -256,20 +256,91 @@ impl<L: ContactLaw> World<L> {
             }
             self.initialised = true;
         }
-        match self.integrator {
-            Integrator::Gear5(c) => {
-                gear5::predict(&mut self.particles, self.dt);
-                self.check_positions()?;
-                self.compute_forces();
-                gear5::correct(&mut self.particles, &c, self.gravity, self.dt);
+        let (dt, gravity) = (self.dt, self.gravity);
+        match (self.integrator, self.clumps.is_some()) {
+            (Integrator::Gear5(c), false) => {
+                let m = c.multipliers(dt);
+                self.fused_step(|g| gear5::predict_chunk(g, dt), |g| gear5::correct_chunk(g, &m, gravity))
             }
-            Integrator::VelocityVerlet => {
-                verlet::first_half(&mut self.particles, self.dt);
+            (Integrator::VelocityVerlet, false) => {
+                self.fused_step(|g| verlet::first_half_chunk(g, dt), |g| verlet::second_half_chunk(g, gravity, dt))
+            }
+            // Clumps: the contacts are between members, placed from the bodies after the first half.
+            (Integrator::Gear5(c), true) => {
+                gear5::predict(&mut self.particles, dt);
                 self.check_positions()?;
                 self.compute_forces();
-                verlet::second_half(&mut self.particles, self.gravity, self.dt);
+                gear5::correct(&mut self.particles, &c, gravity, dt);
+                self.end_step()
+            }
+            (Integrator::VelocityVerlet, true) => {
+                verlet::first_half(&mut self.particles, dt);
+                self.check_positions()?;
+                self.compute_forces();
+                verlet::second_half(&mut self.particles, gravity, dt);
+                self.end_step()
             }
         }
+    }
+
+    /// A step of grains that are the contact spheres, in four parallel passes (each a fork and a
+    /// join, which cost a tenth of a two-thread step when there were a dozen): (1) the integrator's
+    /// `first` half per chunk of grains with, on the same chunk, the divergence check of the
+    /// positions, the neighbour-list check, the fill of the contact views and the zeroing of the
+    /// force sums; (2, 3) the two colours of slabs of the contact forces; (4) the `second` half with
+    /// the divergence check of the state. Per-grain work only, so the same bits as one pass each.
+    fn fused_step(
+        &mut self,
+        first: impl Fn(&mut ParticlesChunk) + Sync,
+        second: impl Fn(&mut ParticlesChunk) + Sync,
+    ) -> Result<(), Error> {
+        let n = self.particles.len();
+        self.views.resize(n, GrainView::default());
+        let nl = &self.neighbours;
+        let tracks = nl.tracks(n);
+        let (placed, moved) = self
+            .particles
+            .chunks_mut(CHUNK)
+            .zip(self.views.par_chunks_mut(CHUNK))
+            .map(|(mut g, views)| {
+                first(&mut g);
+                let moved = !tracks || nl.moved(g.start, g.position);
+                fill_views(&g, views);
+                g.force.fill(Vec3::zeros());
+                g.torque.fill(Vec3::zeros());
+                (finite(g.position), moved)
+            })
+            .reduce(|| (true, false), |a, b| (a.0 && b.0, a.1 || b.1));
+        if !placed {
+            self.check_positions()?;
+        }
+        let mut scratch =
+            Scratch { pair_out: &mut self.pair_out, wall_out: &mut self.wall_out, views: &mut self.views };
+        contact_forces(
+            &self.law,
+            &self.wall_law,
+            self.dt,
+            &mut self.particles,
+            &self.walls,
+            &mut self.neighbours,
+            &mut scratch,
+            Prepared { sort: self.sort_grains, keep_pair_forces: self.keep_pair_forces, moved: Some(moved) },
+        );
+        let sound = self
+            .particles
+            .chunks_mut(CHUNK)
+            .map(|mut g| {
+                second(&mut g);
+                finite(g.position) && finite(g.velocity) && finite(g.omega)
+            })
+            .reduce(|| true, |a, b| a && b);
+        self.step_count += 1;
+        self.time = self.step_count as f64 * self.dt;
+        if sound { Ok(()) } else { self.check_finite() }
+    }
+
+    /// Count the step done and check the state.
+    fn end_step(&mut self) -> Result<(), Error> {
         self.step_count += 1;
         self.time = self.step_count as f64 * self.dt;
         self.check_finite()
@@ -338,8 +409,7 @@ impl<L: ContactLaw> World<L> {
             &self.walls,
             &mut self.neighbours,
             &mut scratch,
-            sort,
-            self.keep_pair_forces,
+            Prepared { sort, keep_pair_forces: self.keep_pair_forces, moved: None },
         );
         if let Some(c) = &self.clumps {
             c.reduce(&mut self.particles);
@@ -525,12 +595,36 @@ impl<L: ContactLaw> World<L> {
 /// checks a shared flag per item, which cost a tenth of a one-thread step); the search for the
 /// grain to name runs only when this fails.
 fn all_finite(v: &[Vec3]) -> bool {
+    v.par_chunks(4096).with_min_len(4).all(finite)
+}
+
+/// Whether every component of `v` is finite, in one thread, without an early exit.
+fn finite(v: &[Vec3]) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    v.par_chunks(4096).with_min_len(4).all(|c| {
-        // A component is infinite or NaN exactly when all its exponent bits are set.
-        c.iter().flat_map(|x| [x.x, x.y, x.z]).fold(0u64, |bad, x| bad | ((x.to_bits() & EXPONENT == EXPONENT) as u64))
-            == 0
-    })
+    // A component is infinite or NaN exactly when all its exponent bits are set.
+    v.iter().flat_map(|x| [x.x, x.y, x.z]).fold(0u64, |bad, x| bad | ((x.to_bits() & EXPONENT == EXPONENT) as u64)) == 0
+}
+
+/// Grains per task of the per-grain passes of a step.
+const CHUNK: usize = 512;
+
+/// Fill the contact views of the grains of chunk `g`.
+fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
+    for (i, view) in views.iter_mut().enumerate() {
+        *view = GrainView { x: g.position[i], r: g.radius[i], v: g.velocity[i], m: g.mass[i], w: g.omega[i], pad: 0.0 };
+    }
+}
+
+/// How a force evaluation is to be done.
+struct Prepared {
+    /// Sort the grains by cell when the list is rebuilt.
+    sort: bool,
+    /// Keep each pair's force ([`World::keep_pair_forces`]).
+    keep_pair_forces: bool,
+    /// `None`: check the list, fill the views and zero the sums here. `Some(moved)`: the views are
+    /// filled and the sums zeroed at these positions already, and `moved` says whether the list
+    /// needs a rebuild ([`NeighbourList::needs_rebuild`] at these positions).
+    moved: Option<bool>,
 }
 
 /// The other grains of a group of pair slots, in lanes.
@@ -921,11 +1015,11 @@ fn contact_forces<L: ContactLaw>(
     walls: &[Wall],
     nl: &mut NeighbourList,
     scratch: &mut Scratch,
-    sort: bool,
-    keep_pair_forces: bool,
+    how: Prepared,
 ) {
-    if nl.needs_rebuild(p) {
-        if sort {
+    let rebuild = how.moved.unwrap_or_else(|| nl.needs_rebuild(p));
+    if rebuild {
+        if how.sort {
             nl.rebuild_sorted(p, walls);
         } else {
             nl.rebuild(p, walls);
@@ -936,25 +1030,25 @@ fn contact_forces<L: ContactLaw>(
     nl.ensure_slabs(n);
     let Scratch { pair_out, wall_out, views } = scratch;
     wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
-    views.resize(n, GrainView::default());
-    {
-        let p = &*p;
-        views.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, g)| {
-            *g =
-                GrainView { x: p.position[i], r: p.radius[i], v: p.velocity[i], m: p.mass[i], w: p.omega[i], pad: 0.0 };
+    // A rebuild may have sorted the grains: the views filled before are then out of order.
+    if how.moved.is_none() || rebuild {
+        views.resize(n, GrainView::default());
+        p.chunks_mut(CHUNK).zip(views.par_chunks_mut(CHUNK)).for_each(|(g, views)| {
+            fill_views(&g, views);
+            g.force.fill(Vec3::zeros());
+            g.torque.fill(Vec3::zeros());
         });
     }
     let views = &**views;
     let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, .. } = &mut *nl;
     let Particles { force, torque, .. } = &mut *p;
     let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
+    let keep_pair_forces = how.keep_pair_forces;
     if keep_pair_forces {
         pair_out.resize(ctx.pairs.len(), PairOut::default());
     } else {
         pair_out.clear();
     }
-    force.iter_mut().for_each(|f| *f = Vec3::zeros());
-    torque.iter_mut().for_each(|t| *t = Vec3::zeros());
     let slabs = &*slabs;
     let m = slabs.len() - 1;
     let shared = Shared {

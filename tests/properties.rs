@@ -7,7 +7,7 @@ use sablier::contact::{
     ContactLaw, CundallStrackLuding, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, ThesisContact,
 };
 use sablier::integrate::{GearCoefficients, Integrator};
-use sablier::neighbour::{brute_force_pairs, build_pairs};
+use sablier::neighbour::{NeighbourList, brute_force_pairs, build_pairs};
 use sablier::testing::random_packing;
 use sablier::walls::{Wall, WallShape};
 use sablier::{Particles, Vec3, World};
@@ -123,10 +123,19 @@ proptest! {
         check_pair(LiggghtsHertzHistory::from_material(5e6, 0.45, 0.5, 0.5), a, b)?;
     }
 
-    /// The cell/Verlet neighbour set equals the O(N²) set for random positions, radii and skins.
+    /// The cell/Verlet neighbour set equals the O(N²) set for random positions, radii and skins,
+    /// with the grains in lattice order, shuffled, and sorted by cell (the search then takes its
+    /// path for grains in cell order, which skips the lower members of a row at once).
     #[test]
     fn cell_list_equals_brute_force(seed in 0u64..10_000, n in 2usize..300, spacing in 6e-3..2e-2f64, skin in 1e-4..5e-3f64) {
-        let p = random_packing(n, spacing, 0.0, seed);
+        use rand::{SeedableRng, seq::SliceRandom};
+        let mut p = random_packing(n, spacing, 0.0, seed);
+        prop_assert_eq!(build_pairs(&p, skin), brute_force_pairs(&p, skin));
+        let mut order: Vec<usize> = (0..n).collect();
+        order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+        p.permute(&order);
+        prop_assert_eq!(build_pairs(&p, skin), brute_force_pairs(&p, skin));
+        NeighbourList::new(skin).rebuild_sorted(&mut p, &[]);
         prop_assert_eq!(build_pairs(&p, skin), brute_force_pairs(&p, skin));
     }
 

@@ -11,7 +11,7 @@
 //!   (eq. 4.11), `q'' = ½ q (−2|q'|², ω'_body)` (eq. 4.12), and `q` renormalised after every step.
 
 use super::GearCoefficients;
-use crate::{Particles, Quat, Vec3};
+use crate::{Particles, ParticlesChunk, Quat, Vec3};
 use nalgebra::UnitQuaternion;
 use rayon::prelude::*;
 
@@ -33,55 +33,31 @@ where
 /// Predict every grain's state at `t + dt` (eq. 4.1); with tracked orientation also the quaternion,
 /// and `ω` (world) recomputed from the predicted quaternion (eq. 4.9) for the force evaluation.
 pub fn predict(p: &mut Particles, dt: f64) {
-    let Particles {
-        position,
-        velocity,
-        acceleration,
-        jerk,
-        snap,
-        omega,
-        omega_d1,
-        omega_d2,
-        omega_d3,
-        orientation,
-        ..
-    } = p;
-    position
-        .par_iter_mut()
-        .zip(velocity.par_iter_mut())
-        .zip(acceleration.par_iter_mut())
-        .zip(jerk.par_iter_mut())
-        .zip(snap.par_iter())
-        .with_min_len(PAR_MIN)
-        .for_each(|((((x, v), a), j), s)| taylor(x, v, a, j, s, dt));
-    match orientation {
+    p.chunks_mut(PAR_MIN).for_each(|mut c| predict_chunk(&mut c, dt));
+}
+
+/// [`predict`] for the grains of one chunk.
+#[inline]
+pub fn predict_chunk(c: &mut ParticlesChunk, dt: f64) {
+    for i in 0..c.len() {
+        taylor(&mut c.position[i], &mut c.velocity[i], &mut c.acceleration[i], &mut c.jerk[i], &c.snap[i], dt);
+    }
+    match &mut c.orientation {
         None => {
             // ω is the first derivative of an unused angle: predict ω, ω', ω'' with ω''' as the top value.
-            omega
-                .par_iter_mut()
-                .zip(omega_d1.par_iter_mut())
-                .zip(omega_d2.par_iter_mut())
-                .zip(omega_d3.par_iter())
-                .with_min_len(PAR_MIN)
-                .for_each(|(((w, w1), w2), w3)| {
-                    let (h, h2, h3) = (dt, dt * dt / 2.0, dt * dt * dt / 6.0);
-                    *w += *w1 * h + *w2 * h2 + *w3 * h3;
-                    *w1 += *w2 * h + *w3 * h2;
-                    *w2 += *w3 * h;
-                });
+            let (h, h2, h3) = (dt, dt * dt / 2.0, dt * dt * dt / 6.0);
+            for i in 0..c.omega.len() {
+                let (w, w1, w2, w3) = (&mut c.omega[i], &mut c.omega_d1[i], &mut c.omega_d2[i], &c.omega_d3[i]);
+                *w += *w1 * h + *w2 * h2 + *w3 * h3;
+                *w1 += *w2 * h + *w3 * h2;
+                *w2 += *w3 * h;
+            }
         }
         Some(o) => {
-            o.q.par_iter_mut()
-                .zip(o.q1.par_iter_mut())
-                .zip(o.q2.par_iter_mut())
-                .zip(o.q3.par_iter_mut())
-                .zip(o.q4.par_iter())
-                .zip(omega.par_iter_mut())
-                .with_min_len(PAR_MIN)
-                .for_each(|(((((q, q1), q2), q3), q4), w)| {
-                    taylor(q, q1, q2, q3, q4, dt);
-                    *w = world_omega(q, q1);
-                });
+            for i in 0..o.q.len() {
+                taylor(&mut o.q[i], &mut o.q1[i], &mut o.q2[i], &mut o.q3[i], &o.q4[i], dt);
+                c.omega[i] = world_omega(&o.q[i], &o.q1[i]);
+            }
         }
     }
 }
@@ -99,78 +75,47 @@ pub fn world_omega(q: &Quat, q1: &Quat) -> Vec3 {
 /// `gravity` (m/s²) is added to `force/m`.
 pub fn correct(p: &mut Particles, coefficients: &GearCoefficients, gravity: Vec3, dt: f64) {
     let m = coefficients.multipliers(dt);
-    let Particles {
-        position,
-        velocity,
-        acceleration,
-        jerk,
-        snap,
-        omega,
-        omega_d1,
-        omega_d2,
-        omega_d3,
-        orientation,
-        mass,
-        inertia,
-        force,
-        torque,
-        ..
-    } = p;
-    position
-        .par_iter_mut()
-        .zip(velocity.par_iter_mut())
-        .zip(acceleration.par_iter_mut())
-        .zip(jerk.par_iter_mut())
-        .zip(snap.par_iter_mut())
-        .zip(force.par_iter().zip(mass.par_iter()))
-        .with_min_len(PAR_MIN)
-        .for_each(|(((((x, v), a), j), s), (f, mass))| {
-            let delta = f / *mass + gravity - *a;
-            *x += delta * m[0];
-            *v += delta * m[1];
-            *a += delta * m[2];
-            *j += delta * m[3];
-            *s += delta * m[4];
-        });
-    match orientation {
+    p.chunks_mut(PAR_MIN).for_each(|mut c| correct_chunk(&mut c, &m, gravity));
+}
+
+/// [`correct`] for the grains of one chunk, with the multipliers `m` of
+/// [`GearCoefficients::multipliers`] at the step's `dt`.
+#[inline]
+pub fn correct_chunk(c: &mut ParticlesChunk, m: &[f64; 5], gravity: Vec3) {
+    for i in 0..c.len() {
+        let delta = c.force[i] / c.mass[i] + gravity - c.acceleration[i];
+        c.position[i] += delta * m[0];
+        c.velocity[i] += delta * m[1];
+        c.acceleration[i] += delta * m[2];
+        c.jerk[i] += delta * m[3];
+        c.snap[i] += delta * m[4];
+    }
+    match &mut c.orientation {
         None => {
-            omega
-                .par_iter_mut()
-                .zip(omega_d1.par_iter_mut())
-                .zip(omega_d2.par_iter_mut())
-                .zip(omega_d3.par_iter_mut())
-                .zip(torque.par_iter().zip(inertia.par_iter()))
-                .with_min_len(PAR_MIN)
-                .for_each(|((((w, w1), w2), w3), (t, inertia))| {
-                    // Isotropic inertia: ω' = T/I in the world frame.
-                    let delta = t / inertia.x - *w1;
-                    *w += delta * m[1];
-                    *w1 += delta * m[2];
-                    *w2 += delta * m[3];
-                    *w3 += delta * m[4];
-                });
+            for i in 0..c.omega.len() {
+                // Isotropic inertia: ω' = T/I in the world frame.
+                let delta = c.torque[i] / c.inertia[i].x - c.omega_d1[i];
+                c.omega[i] += delta * m[1];
+                c.omega_d1[i] += delta * m[2];
+                c.omega_d2[i] += delta * m[3];
+                c.omega_d3[i] += delta * m[4];
+            }
         }
         Some(o) => {
-            o.q.par_iter_mut()
-                .zip(o.q1.par_iter_mut())
-                .zip(o.q2.par_iter_mut())
-                .zip(o.q3.par_iter_mut())
-                .zip(o.q4.par_iter_mut())
-                .zip(omega.par_iter_mut().zip(torque.par_iter().zip(inertia.par_iter())))
-                .with_min_len(PAR_MIN)
-                .for_each(|(((((q, q1), q2), q3), q4), (w, (t, inertia)))| {
-                    let q2_target = quaternion_acceleration(q, q1, t, inertia);
-                    let delta = q2_target - *q2;
-                    *q += delta * m[0];
-                    *q1 += delta * m[1];
-                    *q2 += delta * m[2];
-                    *q3 += delta * m[3];
-                    *q4 += delta * m[4];
-                    // Renormalise (thesis 4.1.1) and keep q' tangent to the unit sphere (q·q' = 0).
-                    *q = q.normalize();
-                    *q1 -= *q * q.dot(q1);
-                    *w = world_omega(q, q1);
-                });
+            for i in 0..o.q.len() {
+                let (q, q1) = (&mut o.q[i], &mut o.q1[i]);
+                let q2_target = quaternion_acceleration(q, q1, &c.torque[i], &c.inertia[i]);
+                let delta = q2_target - o.q2[i];
+                *q += delta * m[0];
+                *q1 += delta * m[1];
+                o.q2[i] += delta * m[2];
+                o.q3[i] += delta * m[3];
+                o.q4[i] += delta * m[4];
+                // Renormalise (thesis 4.1.1) and keep q' tangent to the unit sphere (q·q' = 0).
+                *q = q.normalize();
+                *q1 -= *q * q.dot(q1);
+                c.omega[i] = world_omega(q, q1);
+            }
         }
     }
 }

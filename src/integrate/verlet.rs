@@ -5,7 +5,7 @@
 //! Rotation is for isotropic inertia (spheres); when orientation is tracked the quaternion is
 //! advanced by the exact rotation of angle `|ω| Δt` about the half-step `ω`.
 
-use crate::{Particles, Quat, Vec3};
+use crate::{Particles, ParticlesChunk, Quat, Vec3};
 use nalgebra::UnitQuaternion;
 use rayon::prelude::*;
 
@@ -13,49 +13,45 @@ const PAR_MIN: usize = 512;
 
 /// The first half: kick by the stored accelerations, drift the positions (and orientations).
 pub fn first_half(p: &mut Particles, dt: f64) {
+    p.chunks_mut(PAR_MIN).for_each(|mut c| first_half_chunk(&mut c, dt));
+}
+
+/// [`first_half`] for the grains of one chunk.
+#[inline]
+pub fn first_half_chunk(c: &mut ParticlesChunk, dt: f64) {
     let half = 0.5 * dt;
-    let Particles { position, velocity, acceleration, omega, omega_d1, orientation, .. } = p;
-    position.par_iter_mut().zip(velocity.par_iter_mut()).zip(acceleration.par_iter()).with_min_len(PAR_MIN).for_each(
-        |((x, v), a)| {
-            *v += a * half;
-            *x += *v * dt;
-        },
-    );
-    omega.par_iter_mut().zip(omega_d1.par_iter()).with_min_len(PAR_MIN).for_each(|(w, w1)| *w += w1 * half);
-    if let Some(o) = orientation {
-        o.q.par_iter_mut().zip(omega.par_iter()).with_min_len(PAR_MIN).for_each(|(q, w)| {
+    for i in 0..c.len() {
+        c.velocity[i] += c.acceleration[i] * half;
+        c.position[i] += c.velocity[i] * dt;
+        c.omega[i] += c.omega_d1[i] * half;
+    }
+    if let Some(o) = &mut c.orientation {
+        for (q, w) in o.q.iter_mut().zip(c.omega.iter()) {
             let rot = UnitQuaternion::from_scaled_axis(w * dt);
             *q = (rot.into_inner() * *q).normalize();
-        });
+        }
     }
 }
 
 /// The second half: new accelerations from the forces, second kick.
 pub fn second_half(p: &mut Particles, gravity: Vec3, dt: f64) {
+    p.chunks_mut(PAR_MIN).for_each(|mut c| second_half_chunk(&mut c, gravity, dt));
+}
+
+/// [`second_half`] for the grains of one chunk.
+#[inline]
+pub fn second_half_chunk(c: &mut ParticlesChunk, gravity: Vec3, dt: f64) {
     let half = 0.5 * dt;
-    let Particles { velocity, acceleration, omega, omega_d1, mass, inertia, force, torque, orientation, .. } = p;
-    velocity
-        .par_iter_mut()
-        .zip(acceleration.par_iter_mut())
-        .zip(force.par_iter().zip(mass.par_iter()))
-        .with_min_len(PAR_MIN)
-        .for_each(|((v, a), (f, m))| {
-            *a = f / *m + gravity;
-            *v += *a * half;
-        });
-    omega
-        .par_iter_mut()
-        .zip(omega_d1.par_iter_mut())
-        .zip(torque.par_iter().zip(inertia.par_iter()))
-        .with_min_len(PAR_MIN)
-        .for_each(|((w, w1), (t, i))| {
-            *w1 = t / i.x;
-            *w += *w1 * half;
-        });
-    if let Some(o) = orientation {
+    for i in 0..c.len() {
+        c.acceleration[i] = c.force[i] / c.mass[i] + gravity;
+        c.velocity[i] += c.acceleration[i] * half;
+        c.omega_d1[i] = c.torque[i] / c.inertia[i].x;
+        c.omega[i] += c.omega_d1[i] * half;
+    }
+    if let Some(o) = &mut c.orientation {
         // Keep q' consistent for outputs: q' = ½ (0, ω_world) q.
-        o.q1.par_iter_mut().zip(o.q.par_iter()).zip(omega.par_iter()).with_min_len(PAR_MIN).for_each(|((q1, q), w)| {
+        for ((q1, q), w) in o.q1.iter_mut().zip(o.q.iter()).zip(c.omega.iter()) {
             *q1 = Quat::from_imag(*w) * *q * 0.5;
-        });
+        }
     }
 }
