@@ -126,61 +126,11 @@ impl WallShape {
         ]
     }
 
-    /// The contact of a sphere of `radius` (m) centred at `c` (m) with this wall, if they overlap.
+    /// The contact of a sphere of `radius` (m) centred at `c` (m) with this wall, if they overlap
+    /// (through [`PreparedShape`], the same bits).
     #[inline]
     pub fn contact(&self, c: &Vec3, radius: f64) -> Option<WallContact> {
-        match *self {
-            WallShape::Plane { point, normal } => {
-                let s = (c - point).dot(&normal);
-                (s < radius && s > -radius).then(|| WallContact { normal: -normal, overlap: radius - s, r_eff: radius })
-            }
-            WallShape::Disc { z, radius: rd } => {
-                let s = c.z - z;
-                (s < radius && s > -radius && c.x * c.x + c.y * c.y < rd * rd).then(|| WallContact {
-                    normal: -Vec3::z(),
-                    overlap: radius - s,
-                    r_eff: radius,
-                })
-            }
-            WallShape::Cone { theta, orifice_radius, top_radius } => {
-                let (er, r) = radial(c);
-                let (sin, cos) = theta.sin_cos();
-                // Signed distance from the wall line (positive inside) and position of the foot along it.
-                let s = -r * sin + c.z * cos;
-                let t = r * cos + c.z * sin;
-                // No far side beyond one radius, as for a plane: a grain pushed through is not pulled back.
-                if s >= radius || s <= -radius || t < orifice_radius / cos || t > top_radius / cos {
-                    return None;
-                }
-                Some(WallContact { normal: er * sin - Vec3::z() * cos, overlap: radius - s, r_eff: radius })
-            }
-            WallShape::OrificeEdge { theta, orifice_radius, edge_radius } => {
-                let (er, r) = radial(c);
-                let (sin, cos) = theta.sin_cos();
-                if r * cos + c.z * sin >= orifice_radius / cos {
-                    return None;
-                }
-                let rc = orifice_radius + edge_radius * sin;
-                let zc = orifice_radius * theta.tan() - edge_radius * cos;
-                let d = Vec3::new(rc - r, 0.0, zc - c.z);
-                let dist = (d.x * d.x + d.z * d.z).sqrt();
-                let overlap = radius + edge_radius - dist;
-                (overlap > 0.0 && dist > 0.0).then(|| WallContact {
-                    normal: (er * d.x + Vec3::z() * d.z) / dist,
-                    overlap,
-                    r_eff: radius * edge_radius / (radius + edge_radius),
-                })
-            }
-            WallShape::Cylinder { radius: rc, z_min, z_max } => {
-                let (er, r) = radial(c);
-                let s = rc - r;
-                (s < radius && s > -radius && c.z >= z_min && c.z <= z_max).then_some(WallContact {
-                    normal: er,
-                    overlap: radius - s,
-                    r_eff: radius,
-                })
-            }
-        }
+        PreparedShape::new(self).contact(c, radius)
     }
 
     /// A lower bound on the distance from the surface of a sphere of `radius` (m) centred at `c`
@@ -230,6 +180,144 @@ impl WallShape {
                     0.0
                 };
                 ((rc - r).powi(2) + dz * dz).sqrt() - radius
+            }
+        }
+    }
+}
+
+/// A [`WallShape`] with the trigonometry of its angle done once (the cone and the orifice edge
+/// otherwise take a sine, a cosine and a tangent per contact test): the force evaluation prepares
+/// its walls once per step. Every quantity is the expression [`WallShape`] documents, evaluated the
+/// same way, so a prepared shape gives the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PreparedShape {
+    /// [`WallShape::Plane`].
+    Plane {
+        /// A point of the plane (m).
+        point: Vec3,
+        /// Unit normal, towards the grains.
+        normal: Vec3,
+    },
+    /// [`WallShape::Disc`].
+    Disc {
+        /// Height (m).
+        z: f64,
+        /// Radius (m).
+        radius: f64,
+    },
+    /// [`WallShape::Cone`]: `sin Θ`, `cos Θ` and the range of the foot along the wall line
+    /// `[r_o / cos Θ, r_top / cos Θ]` (m).
+    Cone {
+        /// sin Θ.
+        sin: f64,
+        /// cos Θ.
+        cos: f64,
+        /// Foot of the orifice rim along the wall line (m).
+        t_min: f64,
+        /// Foot of the top rim along the wall line (m).
+        t_max: f64,
+    },
+    /// [`WallShape::OrificeEdge`]: `sin Θ`, `cos Θ`, the foot of the rim `r_o / cos Θ` (m) and
+    /// the centre of the virtual grain (radial `rc`, height `zc`, m).
+    OrificeEdge {
+        /// sin Θ.
+        sin: f64,
+        /// cos Θ.
+        cos: f64,
+        /// Foot of the orifice rim along the wall line (m).
+        t_rim: f64,
+        /// Distance of the virtual grain's centre from the axis (m).
+        rc: f64,
+        /// Height of the virtual grain's centre (m).
+        zc: f64,
+        /// Radius of the virtual grain (m).
+        edge_radius: f64,
+    },
+    /// [`WallShape::Cylinder`].
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Lower end (m).
+        z_min: f64,
+        /// Upper end (m).
+        z_max: f64,
+    },
+}
+
+impl PreparedShape {
+    /// Prepare `shape`.
+    pub fn new(shape: &WallShape) -> Self {
+        match *shape {
+            WallShape::Plane { point, normal } => PreparedShape::Plane { point, normal },
+            WallShape::Disc { z, radius } => PreparedShape::Disc { z, radius },
+            WallShape::Cone { theta, orifice_radius, top_radius } => {
+                let (sin, cos) = theta.sin_cos();
+                PreparedShape::Cone { sin, cos, t_min: orifice_radius / cos, t_max: top_radius / cos }
+            }
+            WallShape::OrificeEdge { theta, orifice_radius, edge_radius } => {
+                let (sin, cos) = theta.sin_cos();
+                PreparedShape::OrificeEdge {
+                    sin,
+                    cos,
+                    t_rim: orifice_radius / cos,
+                    rc: orifice_radius + edge_radius * sin,
+                    zc: orifice_radius * theta.tan() - edge_radius * cos,
+                    edge_radius,
+                }
+            }
+            WallShape::Cylinder { radius, z_min, z_max } => PreparedShape::Cylinder { radius, z_min, z_max },
+        }
+    }
+
+    /// The contact of a sphere of `radius` (m) centred at `c` (m) with this wall, if they overlap.
+    #[inline]
+    pub fn contact(&self, c: &Vec3, radius: f64) -> Option<WallContact> {
+        match *self {
+            PreparedShape::Plane { point, normal } => {
+                let s = (c - point).dot(&normal);
+                (s < radius && s > -radius).then(|| WallContact { normal: -normal, overlap: radius - s, r_eff: radius })
+            }
+            PreparedShape::Disc { z, radius: rd } => {
+                let s = c.z - z;
+                (s < radius && s > -radius && c.x * c.x + c.y * c.y < rd * rd).then(|| WallContact {
+                    normal: -Vec3::z(),
+                    overlap: radius - s,
+                    r_eff: radius,
+                })
+            }
+            PreparedShape::Cone { sin, cos, t_min, t_max } => {
+                let (er, r) = radial(c);
+                // Signed distance from the wall line (positive inside) and position of the foot along it.
+                let s = -r * sin + c.z * cos;
+                let t = r * cos + c.z * sin;
+                // No far side beyond one radius, as for a plane: a grain pushed through is not pulled back.
+                if s >= radius || s <= -radius || t < t_min || t > t_max {
+                    return None;
+                }
+                Some(WallContact { normal: er * sin - Vec3::z() * cos, overlap: radius - s, r_eff: radius })
+            }
+            PreparedShape::OrificeEdge { sin, cos, t_rim, rc, zc, edge_radius } => {
+                let (er, r) = radial(c);
+                if r * cos + c.z * sin >= t_rim {
+                    return None;
+                }
+                let d = Vec3::new(rc - r, 0.0, zc - c.z);
+                let dist = (d.x * d.x + d.z * d.z).sqrt();
+                let overlap = radius + edge_radius - dist;
+                (overlap > 0.0 && dist > 0.0).then(|| WallContact {
+                    normal: (er * d.x + Vec3::z() * d.z) / dist,
+                    overlap,
+                    r_eff: radius * edge_radius / (radius + edge_radius),
+                })
+            }
+            PreparedShape::Cylinder { radius: rc, z_min, z_max } => {
+                let (er, r) = radial(c);
+                let s = rc - r;
+                (s < radius && s > -radius && c.z >= z_min && c.z <= z_max).then_some(WallContact {
+                    normal: er,
+                    overlap: radius - s,
+                    r_eff: radius,
+                })
             }
         }
     }

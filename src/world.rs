@@ -16,10 +16,11 @@ use crate::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3, Wide};
 use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_kinematics};
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::NeighbourList;
-use crate::walls::Wall;
+use crate::walls::{PreparedShape, Wall};
 use crate::{Error, Particles, ParticlesChunk, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// What a pair slot keeps of a force evaluation when the grain contacts are asked for: the force
 /// on `i` (N; `j` receives its opposite).
@@ -122,6 +123,9 @@ pub struct World<L: ContactLaw> {
     wall_out: Vec<SlotOut>,
     #[serde(skip)]
     views: Vec<GrainView>,
+    /// The walls prepared for the force evaluation (`None`: disabled), refilled at each.
+    #[serde(skip)]
+    shapes: Vec<Option<PreparedShape>>,
     /// Keep every pair's force of the last evaluation for [`World::grain_contacts`]. Without it the
     /// evaluation adds the pair forces straight into the grains and keeps none; with it, they are
     /// also stored (the same additions: the same bits). Not serialised: the run sets it from its
@@ -180,6 +184,7 @@ impl<L: ContactLaw> World<L> {
             pair_out: Vec::new(),
             wall_out: Vec::new(),
             views: Vec::new(),
+            shapes: Vec::new(),
             keep_pair_forces: false,
             clumps: None,
             initialised: false,
@@ -314,8 +319,12 @@ impl<L: ContactLaw> World<L> {
         if !placed {
             self.check_positions()?;
         }
-        let mut scratch =
-            Scratch { pair_out: &mut self.pair_out, wall_out: &mut self.wall_out, views: &mut self.views };
+        let mut scratch = Scratch {
+            pair_out: &mut self.pair_out,
+            wall_out: &mut self.wall_out,
+            views: &mut self.views,
+            shapes: &mut self.shapes,
+        };
         contact_forces(
             &self.law,
             &self.wall_law,
@@ -399,8 +408,12 @@ impl<L: ContactLaw> World<L> {
             }
             None => &mut self.particles,
         };
-        let mut scratch =
-            Scratch { pair_out: &mut self.pair_out, wall_out: &mut self.wall_out, views: &mut self.views };
+        let mut scratch = Scratch {
+            pair_out: &mut self.pair_out,
+            wall_out: &mut self.wall_out,
+            views: &mut self.views,
+            shapes: &mut self.shapes,
+        };
         contact_forces(
             &self.law,
             &self.wall_law,
@@ -699,9 +712,14 @@ fn pair_lanes<T: Lane, L: ContactLaw>(
 /// The contact between a grain (its packed view) and a static wall, if any; resets the history
 /// when apart.
 #[inline]
-fn wall_contact<L: ContactLaw>(law: &L, a: &GrainView, wall: &Wall, hist: &mut TangentialHistory, dt: f64) -> SlotOut {
-    let contact = if wall.enabled { wall.shape.contact(&a.x, a.r) } else { None };
-    let Some(c) = contact else {
+fn wall_contact<L: ContactLaw>(
+    law: &L,
+    a: &GrainView,
+    wall: &Option<PreparedShape>,
+    hist: &mut TangentialHistory,
+    dt: f64,
+) -> SlotOut {
+    let Some(c) = wall.and_then(|w| w.contact(&a.x, a.r)) else {
         if L::HAS_HISTORY {
             *hist = TangentialHistory::NEW;
         }
@@ -727,6 +745,7 @@ struct Scratch<'a> {
     pair_out: &'a mut Vec<PairOut>,
     wall_out: &'a mut Vec<SlotOut>,
     views: &'a mut Vec<GrainView>,
+    shapes: &'a mut Vec<Option<PreparedShape>>,
 }
 
 /// What the per-grain pass reads.
@@ -735,7 +754,7 @@ struct Ctx<'a, L> {
     wall_law: &'a L,
     dt: f64,
     views: &'a [GrainView],
-    walls: &'a [Wall],
+    walls: &'a [Option<PreparedShape>],
     pairs: &'a [[u32; 2]],
     pair_start: &'a [u32],
     wall_pairs: &'a [[u32; 2]],
@@ -1028,7 +1047,9 @@ fn contact_forces<L: ContactLaw>(
     let n = p.len();
     nl.ensure_pair_start(n);
     nl.ensure_slabs(n);
-    let Scratch { pair_out, wall_out, views } = scratch;
+    let Scratch { pair_out, wall_out, views, shapes } = scratch;
+    shapes.clear();
+    shapes.extend(walls.iter().map(|w| w.enabled.then(|| PreparedShape::new(&w.shape))));
     wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
     // A rebuild may have sorted the grains: the views filled before are then out of order.
     if how.moved.is_none() || rebuild {
@@ -1040,16 +1061,18 @@ fn contact_forces<L: ContactLaw>(
         });
     }
     let views = &**views;
-    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, .. } = &mut *nl;
+    let NeighbourList {
+        pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, slab_order, ..
+    } = &mut *nl;
     let Particles { force, torque, .. } = &mut *p;
-    let ctx = Ctx { law, wall_law, dt, views, walls, pairs, pair_start, wall_pairs, wall_start };
+    let ctx = Ctx { law, wall_law, dt, views, walls: shapes, pairs, pair_start, wall_pairs, wall_start };
     let keep_pair_forces = how.keep_pair_forces;
     if keep_pair_forces {
         pair_out.resize(ctx.pairs.len(), PairOut::default());
     } else {
         pair_out.clear();
     }
-    let slabs = &*slabs;
+    let (slabs, order) = (&*slabs, &*slab_order);
     let m = slabs.len() - 1;
     let shared = Shared {
         force: force.as_mut_ptr(),
@@ -1070,15 +1093,27 @@ fn contact_forces<L: ContactLaw>(
     // order whatever the number of threads: the `j` parts from its own slab and its own sum (in slot
     // order), then (for the grains of an odd slab's successor) those of the slab before. The same
     // additions in the same order on any number of threads.
-    for colour in 0..2 {
-        let tasks = (m + 1 - colour) / 2;
-        (0..tasks).into_par_iter().for_each(|t| {
-            let k = colour + 2 * t;
-            let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
-            // SAFETY: within one colour the grain windows a..e of the tasks are disjoint (slab k's
-            // window ends where slab k + 2's begins), as are their slot ranges (their own slabs).
-            let s = unsafe { shared.slab(&ctx, a, b, e) };
-            slab(&ctx, a, b, keep_pair_forces, s);
+    //
+    // Within a colour the slabs are handed out one at a time, largest first (`slab_order`), to
+    // whichever thread is free: near the end only small slabs are left, so no thread waits long for
+    // the last one (in a hopper sorted by height the slabs of the wide top hold several times the
+    // pairs of those at the orifice). Which thread runs a slab changes no bit.
+    let even = m.div_ceil(2);
+    for tasks in [&order[..even], &order[even..]] {
+        let next = AtomicUsize::new(0);
+        let workers = rayon::current_num_threads().min(tasks.len());
+        (0..workers).into_par_iter().for_each(|_| {
+            loop {
+                let t = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&k) = tasks.get(t) else { break };
+                let k = k as usize;
+                let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
+                // SAFETY: each slab of the colour is handed out once (the counter), and within one
+                // colour the grain windows a..e of the slabs are disjoint (slab k's window ends where
+                // slab k + 2's begins), as are their slot ranges (their own slabs).
+                let s = unsafe { shared.slab(&ctx, a, b, e) };
+                slab(&ctx, a, b, keep_pair_forces, s);
+            }
         });
     }
 }
