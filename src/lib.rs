@@ -42,6 +42,7 @@ pub mod neighbour;
 pub mod particles;
 pub mod run;
 pub mod scene;
+mod sched;
 pub mod stability;
 pub mod testing;
 pub mod validate;

@@ -47,12 +47,6 @@ pub struct NeighbourList {
     /// serialised: see [`Self::ensure_slabs`].
     #[serde(skip)]
     pub slabs: Vec<u32>,
-    /// The slabs in the order the force evaluation hands them out: the even ones, then the odd
-    /// ones, each colour by decreasing work (pair and wall slots; ties by index), so that the
-    /// threads end a colour on small slabs (greedy longest-first scheduling). Derived with
-    /// [`Self::slabs`], not serialised.
-    #[serde(skip)]
-    pub slab_order: Vec<u32>,
     /// Positions at the last build (m).
     reference: Vec<Vec3>,
     /// Number of builds so far.
@@ -180,10 +174,7 @@ impl NeighbourList {
     /// Derive [`Self::slabs`] for `n` grains (after [`Self::ensure_pair_start`]), unless there: slabs
     /// of at least [`MIN_SLAB`] grains, each extended until it holds every `j` of the slab before.
     pub fn ensure_slabs(&mut self, n: usize) {
-        if self.slabs.len() >= 2
-            && self.slabs[self.slabs.len() - 1] as usize == n
-            && self.slab_order.len() == self.slabs.len() - 1
-        {
+        if self.slabs.len() >= 2 && self.slabs[self.slabs.len() - 1] as usize == n {
             return;
         }
         self.slabs.clear();
@@ -201,18 +192,6 @@ impl NeighbourList {
         }
         if n == 0 {
             self.slabs.push(0);
-        }
-        let slots = |k: usize| {
-            let (a, b) = (self.slabs[k] as usize, self.slabs[k + 1] as usize);
-            let walls = if self.wall_start.len() == n + 1 { self.wall_start[b] - self.wall_start[a] } else { 0 };
-            self.pair_start[b] - self.pair_start[a] + walls
-        };
-        let m = self.slabs.len() - 1;
-        self.slab_order.clear();
-        for colour in 0..2 {
-            let first = self.slab_order.len();
-            self.slab_order.extend((colour..m).step_by(2).map(|k| k as u32));
-            self.slab_order[first..].sort_by_key(|&k| (std::cmp::Reverse(slots(k as usize)), k));
         }
     }
 

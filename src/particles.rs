@@ -323,7 +323,7 @@ impl ParticlesChunk<'_> {
 }
 
 /// Base pointers of every per-grain array, to cut disjoint chunks from in parallel.
-struct ChunkSource<'a> {
+pub(crate) struct ChunkSource<'a> {
     n: usize,
     size: usize,
     mutable: [*mut Vec3; 11],
@@ -340,11 +340,16 @@ unsafe impl Send for ChunkSource<'_> {}
 unsafe impl Sync for ChunkSource<'_> {}
 
 impl<'a> ChunkSource<'a> {
+    /// Number of chunks.
+    pub(crate) fn count(&self) -> usize {
+        self.n.div_ceil(self.size)
+    }
+
     /// Chunk `k`: grains `k size .. min((k + 1) size, n)`.
     ///
     /// # Safety
     /// No two live chunks may have the same `k`.
-    unsafe fn chunk(&self, k: usize) -> ParticlesChunk<'a> {
+    pub(crate) unsafe fn chunk(&self, k: usize) -> ParticlesChunk<'a> {
         let start = k * self.size;
         let len = self.size.min(self.n - start);
         // SAFETY: every array holds `n` elements (checked in `chunks_mut`), `start + len <= n`, and
@@ -385,6 +390,13 @@ impl Particles {
     /// pass over every array for per-grain work. Panics if the arrays differ in length (the scratch
     /// force arrays must be there: [`Particles::restore_scratch`]) or `size` is 0.
     pub fn chunks_mut(&mut self, size: usize) -> impl IndexedParallelIterator<Item = ParticlesChunk<'_>> {
+        let source = self.chunk_source(size);
+        // SAFETY: the range yields each chunk index once.
+        (0..source.count()).into_par_iter().map(move |k| unsafe { source.chunk(k) })
+    }
+
+    /// The base pointers to cut chunks of `size` from (see [`Self::chunks_mut`]).
+    pub(crate) fn chunk_source(&mut self, size: usize) -> ChunkSource<'_> {
         assert!(size > 0, "chunk size 0");
         let n = self.len();
         let lengths = [
@@ -405,7 +417,7 @@ impl Particles {
         let o_lengths =
             self.orientation.as_ref().map_or([n; 5], |o| [o.q.len(), o.q1.len(), o.q2.len(), o.q3.len(), o.q4.len()]);
         assert!(lengths.iter().chain(&o_lengths).all(|&l| l == n), "per-grain arrays of unequal length");
-        let source = ChunkSource {
+        ChunkSource {
             n,
             size,
             mutable: [
@@ -428,8 +440,6 @@ impl Particles {
             mass: self.mass.as_ptr(),
             inertia: self.inertia.as_ptr(),
             _borrow: std::marker::PhantomData,
-        };
-        // SAFETY: the range yields each chunk index once.
-        (0..n.div_ceil(size)).into_par_iter().map(move |k| unsafe { source.chunk(k) })
+        }
     }
 }

@@ -17,10 +17,9 @@ use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_ki
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::NeighbourList;
 use crate::walls::{PreparedShape, Wall};
-use crate::{Error, Particles, ParticlesChunk, Vec3};
+use crate::{Error, Particles, ParticlesChunk, Vec3, sched};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// What a pair slot keeps of a force evaluation when the grain contacts are asked for: the force
 /// on `i` (N; `j` receives its opposite).
@@ -303,19 +302,28 @@ impl<L: ContactLaw> World<L> {
         self.views.resize(n, GrainView::default());
         let nl = &self.neighbours;
         let tracks = nl.tracks(n);
-        let (placed, moved) = self
-            .particles
-            .chunks_mut(CHUNK)
-            .zip(self.views.par_chunks_mut(CHUNK))
-            .map(|(mut g, views)| {
+        let mut bounds = Vec::new();
+        sched::even(n.div_ceil(CHUNK), rayon::current_num_threads(), &mut bounds);
+        let views = ViewChunks(self.views.as_mut_ptr(), n);
+        let source = self.particles.chunk_source(CHUNK);
+        let (placed, moved) = sched::affine(
+            &bounds,
+            || (true, false),
+            |acc, k| {
+                // SAFETY: each chunk index is handed out once.
+                let mut g = unsafe { source.chunk(k) };
+                let views = unsafe { views.chunk(g.start, g.len()) };
                 first(&mut g);
                 let moved = !tracks || nl.moved(g.start, g.position);
                 fill_views(&g, views);
                 g.force.fill(Vec3::zeros());
                 g.torque.fill(Vec3::zeros());
-                (finite(g.position), moved)
-            })
-            .reduce(|| (true, false), |a, b| (a.0 && b.0, a.1 || b.1));
+                acc.0 &= finite(g.position);
+                acc.1 |= moved;
+            },
+        )
+        .into_iter()
+        .fold((true, false), |a, b| (a.0 && b.0, a.1 || b.1));
         if !placed {
             self.check_positions()?;
         }
@@ -335,14 +343,19 @@ impl<L: ContactLaw> World<L> {
             &mut scratch,
             Prepared { sort: self.sort_grains, keep_pair_forces: self.keep_pair_forces, moved: Some(moved) },
         );
-        let sound = self
-            .particles
-            .chunks_mut(CHUNK)
-            .map(|mut g| {
+        let source = self.particles.chunk_source(CHUNK);
+        let sound = sched::affine(
+            &bounds,
+            || true,
+            |acc, k| {
+                // SAFETY: each chunk index is handed out once.
+                let mut g = unsafe { source.chunk(k) };
                 second(&mut g);
-                finite(g.position) && finite(g.velocity) && finite(g.omega)
-            })
-            .reduce(|| true, |a, b| a && b);
+                *acc &= finite(g.position) && finite(g.velocity) && finite(g.omega);
+            },
+        )
+        .into_iter()
+        .all(|a| a);
         self.step_count += 1;
         self.time = self.step_count as f64 * self.dt;
         if sound { Ok(()) } else { self.check_finite() }
@@ -622,6 +635,25 @@ fn finite(v: &[Vec3]) -> bool {
 const CHUNK: usize = 512;
 
 /// Fill the contact views of the grains of chunk `g`.
+/// The contact views, to cut the chunks of a per-grain pass from.
+struct ViewChunks(*mut GrainView, usize);
+
+// SAFETY: `chunk` hands out ranges the caller keeps disjoint, of a buffer borrowed for the pass.
+unsafe impl Send for ViewChunks {}
+unsafe impl Sync for ViewChunks {}
+
+impl ViewChunks {
+    /// Views `start .. start + len`.
+    ///
+    /// # Safety
+    /// No other live chunk overlaps it, and it lies within the buffer.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn chunk(&self, start: usize, len: usize) -> &mut [GrainView] {
+        assert!(start + len <= self.1);
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(start), len) }
+    }
+}
+
 fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
     for (i, view) in views.iter_mut().enumerate() {
         *view = GrainView { x: g.position[i], r: g.radius[i], v: g.velocity[i], m: g.mass[i], w: g.omega[i], pad: 0.0 };
@@ -1061,9 +1093,7 @@ fn contact_forces<L: ContactLaw>(
         });
     }
     let views = &**views;
-    let NeighbourList {
-        pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, slab_order, ..
-    } = &mut *nl;
+    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, .. } = &mut *nl;
     let Particles { force, torque, .. } = &mut *p;
     let ctx = Ctx { law, wall_law, dt, views, walls: shapes, pairs, pair_start, wall_pairs, wall_start };
     let keep_pair_forces = how.keep_pair_forces;
@@ -1072,7 +1102,7 @@ fn contact_forces<L: ContactLaw>(
     } else {
         pair_out.clear();
     }
-    let (slabs, order) = (&*slabs, &*slab_order);
+    let slabs = &*slabs;
     let m = slabs.len() - 1;
     let shared = Shared {
         force: force.as_mut_ptr(),
@@ -1094,26 +1124,33 @@ fn contact_forces<L: ContactLaw>(
     // order), then (for the grains of an odd slab's successor) those of the slab before. The same
     // additions in the same order on any number of threads.
     //
-    // Within a colour the slabs are handed out one at a time, largest first (`slab_order`), to
-    // whichever thread is free: near the end only small slabs are left, so no thread waits long for
-    // the last one (in a hopper sorted by height the slabs of the wide top hold several times the
-    // pairs of those at the orifice). Which thread runs a slab changes no bit.
-    let even = m.div_ceil(2);
-    for tasks in [&order[..even], &order[even..]] {
-        let next = AtomicUsize::new(0);
-        let workers = rayon::current_num_threads().min(tasks.len());
-        (0..workers).into_par_iter().for_each(|_| {
-            loop {
-                let t = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&k) = tasks.get(t) else { break };
-                let k = k as usize;
+    //
+    // Within a colour each thread has a home range of slabs (contiguous, balanced by slots and
+    // grains) that it runs step after step, so that it finds in its cache the grains it wrote in the
+    // pass before, and then takes what is left of the others' ([`sched::affine`]). Which thread
+    // runs a slab changes no bit.
+    let mut bounds = Vec::new();
+    let threads = rayon::current_num_threads();
+    for colour in 0..2 {
+        let count = (m + 1 - colour) / 2;
+        let work = |t: usize| {
+            let k = colour + 2 * t;
+            let (a, b) = (slabs[k] as usize, slabs[k + 1] as usize);
+            (pair_start[b] - pair_start[a]) as usize + (wall_start[b] - wall_start[a]) as usize + (b - a)
+        };
+        sched::balanced((0..count).map(work), threads, &mut bounds);
+        sched::affine(
+            &bounds,
+            || (),
+            |_, t| {
+                let k = colour + 2 * t;
                 let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
-                // SAFETY: each slab of the colour is handed out once (the counter), and within one
-                // colour the grain windows a..e of the slabs are disjoint (slab k's window ends where
-                // slab k + 2's begins), as are their slot ranges (their own slabs).
+                // SAFETY: each slab of the colour is handed out once, and within one colour the
+                // grain windows a..e of the slabs are disjoint (slab k's window ends where slab
+                // k + 2's begins), as are their slot ranges (their own slabs).
                 let s = unsafe { shared.slab(&ctx, a, b, e) };
                 slab(&ctx, a, b, keep_pair_forces, s);
-            }
-        });
+            },
+        );
     }
 }
