@@ -351,9 +351,19 @@ impl<'a> ChunkSource<'a> {
     /// No two live chunks may have the same `k`.
     pub(crate) unsafe fn chunk(&self, k: usize) -> ParticlesChunk<'a> {
         let start = k * self.size;
-        let len = self.size.min(self.n - start);
-        // SAFETY: every array holds `n` elements (checked in `chunks_mut`), `start + len <= n`, and
-        // the caller hands out each `k` once, so the ranges of live chunks are disjoint.
+        // SAFETY: the caller hands out each `k` once, so the ranges of live chunks are disjoint.
+        unsafe { self.range(start, (start + self.size).min(self.n)) }
+    }
+
+    /// Grains `start..end`.
+    ///
+    /// # Safety
+    /// No other live chunk overlaps the range.
+    pub(crate) unsafe fn range(&self, start: usize, end: usize) -> ParticlesChunk<'a> {
+        assert!(start <= end && end <= self.n, "grains {start}..{end} of {}", self.n);
+        let len = end - start;
+        // SAFETY: every array holds `n` elements (checked in `chunk_source`), `end <= n`, and the
+        // caller keeps the ranges of live chunks disjoint.
         unsafe {
             let m = |a: usize| std::slice::from_raw_parts_mut(self.mutable[a].add(start), len);
             let q = |p: *mut Quat| std::slice::from_raw_parts_mut(p.add(start), len);

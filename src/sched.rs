@@ -7,7 +7,7 @@
 //! does the same work wherever it runs, so the bits do not depend on the number of threads or on
 //! who stole what.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU64, AtomicUsize, Ordering};
 
 /// Run `task(acc, k)` once for every task `k` in `0..bounds[T]`, where `T = bounds.len() - 1` is
 /// the number of threads of the current rayon pool: thread `t` first runs its home tasks
@@ -41,6 +41,98 @@ pub(crate) fn affine<R: Send>(
             let victim = &ranges[(me + d) % t];
             while let Some(k) = take(victim, false) {
                 task(&mut acc, k);
+            }
+        }
+        acc
+    })
+}
+
+/// A finishing task of [`slabs`]: folds slab `k`'s grains into the thread's accumulator.
+pub(crate) type Finish<'a, R> = &'a (dyn Fn(&mut R, usize) + Sync);
+
+/// The slab tasks `S_0 .. S_{m-1}` of a force evaluation and, with `finish`, the tasks `F_k` that
+/// run on the grains of slab `k` once their forces are complete, on every thread of the current
+/// pool, without a barrier between them: an odd `S_k` runs after `S_{k-1}` and `S_{k+1}` (the even
+/// slabs whose grain windows overlap its own), `F_k` after `S_{k-1}` and `S_k` (the only slabs
+/// that add into slab `k`'s grains). Thread `t` owns the slabs `bounds[t]..bounds[t + 1]` and runs
+/// their tasks first, as a wavefront (`S_k`, then `F_{k-1}`, as they become ready), then takes ready
+/// tasks of the others, from their far end. `finish` folds into one accumulator per thread,
+/// returned in thread order. The order of the additions into each grain is the one the dependencies
+/// fix, whichever thread runs what and whenever: the same bits as running the tasks one after the
+/// other (which is what one thread does).
+pub(crate) fn slabs<R: Send>(
+    bounds: &[usize],
+    slab: impl Fn(usize) + Sync,
+    finish: Option<Finish<R>>,
+    init: impl Fn() -> R + Sync,
+) -> Vec<R> {
+    let m = bounds.last().copied().unwrap_or(0);
+    let t = bounds.len().saturating_sub(1);
+    if t < 2 || t != rayon::current_num_threads() || m < 2 {
+        // Even slabs, odd slabs, then the finishing: an order the dependencies allow.
+        let mut acc = init();
+        (0..m).step_by(2).chain((1..m).step_by(2)).for_each(&slab);
+        if let Some(f) = finish {
+            (0..m).for_each(|k| f(&mut acc, k));
+        }
+        return vec![acc];
+    }
+    // Task 2k is S_k, 2k + 1 is F_k. State: FREE, TAKEN (running), DONE.
+    const FREE: u8 = 0;
+    const TAKEN: u8 = 1;
+    const DONE: u8 = 2;
+    let state: Vec<AtomicU8> =
+        (0..2 * m).map(|x| AtomicU8::new(if x % 2 == 1 && finish.is_none() { DONE } else { FREE })).collect();
+    let left = AtomicUsize::new(if finish.is_some() { 2 * m } else { m });
+    let done = |x: usize| state[x].load(Ordering::Acquire) == DONE;
+    let ready = |x: usize| {
+        let k = x / 2;
+        if x.is_multiple_of(2) {
+            k.is_multiple_of(2) || (done(2 * (k - 1)) && (k + 1 >= m || done(2 * (k + 1))))
+        } else {
+            done(2 * k) && (k == 0 || done(2 * (k - 1)))
+        }
+    };
+    // A thread's own tasks in the order it prefers them: S_lo, S_lo+1, F_lo, S_lo+2, F_lo+1, ...
+    let lists: Vec<Vec<usize>> = (0..t)
+        .map(|r| {
+            let (lo, hi) = (bounds[r], bounds[r + 1]);
+            (lo..hi)
+                .flat_map(|k| {
+                    let f = (k > lo).then(|| 2 * (k - 1) + 1);
+                    std::iter::once(2 * k).chain(f).chain((k + 1 == hi).then(|| 2 * k + 1))
+                })
+                .collect()
+        })
+        .collect();
+    rayon::broadcast(|ctx| {
+        let me = ctx.index();
+        let mut acc = init();
+        let mut idle = 0u32;
+        loop {
+            let mine = lists[me].iter();
+            let theirs = (1..t).flat_map(|d| lists[(me + d) % t].iter().rev());
+            let pick = mine.chain(theirs).copied().find(|&x| {
+                state[x].load(Ordering::Relaxed) == FREE
+                    && ready(x)
+                    && state[x].compare_exchange(FREE, TAKEN, Ordering::Acquire, Ordering::Relaxed).is_ok()
+            });
+            match pick {
+                Some(x) => {
+                    if x % 2 == 0 {
+                        slab(x / 2);
+                    } else if let Some(f) = finish {
+                        f(&mut acc, x / 2);
+                    }
+                    state[x].store(DONE, Ordering::Release);
+                    left.fetch_sub(1, Ordering::AcqRel);
+                    idle = 0;
+                }
+                None if left.load(Ordering::Acquire) == 0 => break,
+                None => {
+                    idle += 1;
+                    if idle < 64 { std::hint::spin_loop() } else { std::thread::yield_now() }
+                }
             }
         }
         acc
@@ -120,6 +212,45 @@ mod tests {
                 assert!(seen.into_inner().unwrap().iter().all(|&c| c == 1));
                 assert_eq!(sums.iter().sum::<usize>(), 999 * 1000 / 2);
             });
+        }
+    }
+
+    #[test]
+    fn slab_tasks_run_once_each_after_their_dependencies() {
+        for threads in 1..=4 {
+            for m in [0, 1, 2, 3, 8, 25] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let log = Mutex::new(Vec::new());
+                let finished = pool.install(|| {
+                    let mut bounds = Vec::new();
+                    balanced((0..m).map(|k| 1 + k % 3), threads, &mut bounds);
+                    let finish = |n: &mut usize, k: usize| {
+                        log.lock().unwrap().push((1, k));
+                        *n += 1;
+                    };
+                    slabs(&bounds, |k| log.lock().unwrap().push((0, k)), Some(&finish), || 0usize)
+                });
+                let log = log.into_inner().unwrap();
+                assert_eq!(finished.iter().sum::<usize>(), m);
+                let at = |task: (u8, usize)| {
+                    let hits: Vec<usize> = (0..log.len()).filter(|&i| log[i] == task).collect();
+                    assert_eq!(hits.len(), 1, "{task:?} ran {} times ({threads} threads, {m} slabs)", hits.len());
+                    hits[0]
+                };
+                for k in 0..m {
+                    if k % 2 == 1 {
+                        assert!(at((0, k - 1)) < at((0, k)));
+                        if k + 1 < m {
+                            assert!(at((0, k + 1)) < at((0, k)));
+                        }
+                    }
+                    assert!(at((0, k)) < at((1, k)));
+                    if k > 0 {
+                        assert!(at((0, k - 1)) < at((1, k)));
+                    }
+                }
+                assert_eq!(log.len(), 2 * m);
+            }
         }
     }
 

@@ -287,12 +287,14 @@ impl<L: ContactLaw> World<L> {
         }
     }
 
-    /// A step of grains that are the contact spheres, in four parallel passes (each a fork and a
-    /// join, which cost a tenth of a two-thread step when there were a dozen): (1) the integrator's
-    /// `first` half per chunk of grains with, on the same chunk, the divergence check of the
-    /// positions, the neighbour-list check, the fill of the contact views and the zeroing of the
-    /// force sums; (2, 3) the two colours of slabs of the contact forces; (4) the `second` half with
-    /// the divergence check of the state. Per-grain work only, so the same bits as one pass each.
+    /// A step of grains that are the contact spheres, in two parallel passes (each a fork and a
+    /// join, which cost a tenth of a two-thread step when there were a dozen), a neighbour rebuild
+    /// between them when one is due: (1) the integrator's `first` half per chunk of grains with, on
+    /// the same chunk, the divergence check of the positions, the neighbour-list check, the fill of
+    /// the contact views and the zeroing of the force sums; (2) the slabs of the contact forces and,
+    /// on each slab's grains as soon as their forces are complete, the `second` half with the
+    /// divergence check of the state ([`contact_forces`]). Per-grain work only, so the same bits as
+    /// one pass each.
     fn fused_step(
         &mut self,
         first: impl Fn(&mut ParticlesChunk) + Sync,
@@ -333,7 +335,7 @@ impl<L: ContactLaw> World<L> {
             views: &mut self.views,
             shapes: &mut self.shapes,
         };
-        contact_forces(
+        let sound = contact_forces(
             &self.law,
             &self.wall_law,
             self.dt,
@@ -342,20 +344,11 @@ impl<L: ContactLaw> World<L> {
             &mut self.neighbours,
             &mut scratch,
             Prepared { sort: self.sort_grains, keep_pair_forces: self.keep_pair_forces, moved: Some(moved) },
+            Some(&|g: &mut ParticlesChunk| {
+                second(g);
+                finite(g.position) && finite(g.velocity) && finite(g.omega)
+            }),
         );
-        let source = self.particles.chunk_source(CHUNK);
-        let sound = sched::affine(
-            &bounds,
-            || true,
-            |acc, k| {
-                // SAFETY: each chunk index is handed out once.
-                let mut g = unsafe { source.chunk(k) };
-                second(&mut g);
-                *acc &= finite(g.position) && finite(g.velocity) && finite(g.omega);
-            },
-        )
-        .into_iter()
-        .all(|a| a);
         self.step_count += 1;
         self.time = self.step_count as f64 * self.dt;
         if sound { Ok(()) } else { self.check_finite() }
@@ -436,6 +429,7 @@ impl<L: ContactLaw> World<L> {
             &mut self.neighbours,
             &mut scratch,
             Prepared { sort, keep_pair_forces: self.keep_pair_forces, moved: None },
+            None,
         );
         if let Some(c) = &self.clumps {
             c.reduce(&mut self.particles);
@@ -1048,15 +1042,21 @@ impl Shared {
 /// evaluate every contact, and sum forces and torques per sphere into `p.force` and `p.torque`.
 ///
 /// The grains are cut into slabs of consecutive indices ([`NeighbourList::slabs`]) such that the
-/// pairs of slab `k` reach only slabs `k` and `k + 1`. The even slabs run at once, each adding the
-/// `j` part of every pair straight into `j` and each grain's own sum (its pair slots, then its wall
-/// slots, in slot order, four pair slots at a time in lanes) into the grain when it is done; then
-/// the odd slabs. A sphere's total is therefore, in this order of floating-point additions starting
-/// from zero, each group in slot order: in an odd slab, the `j` parts from the slab before, then
-/// those from lower grains of its own slab, then its own sum; in an even slab, the `j` parts from
-/// lower grains of its own slab, its own sum, then the `j` parts from the slab before (which is odd
-/// and runs second). A fixed order set by the slabs, which depend on the pair list alone: the same
-/// bits on any number of threads.
+/// pairs of slab `k` reach only slabs `k` and `k + 1`. Each slab adds the `j` part of every pair
+/// straight into `j` and each grain's own sum (its pair slots, then its wall slots, in slot order,
+/// four pair slots at a time in lanes) into the grain when it is done. An odd slab runs after the
+/// even slabs on either side of it ([`sched::slabs`]; the even slabs run at once). A sphere's total
+/// is therefore, in this order of floating-point additions starting from zero, each group in slot
+/// order: in an odd slab, the `j` parts from the slab before, then those from lower grains of its
+/// own slab, then its own sum; in an even slab, the `j` parts from lower grains of its own slab,
+/// its own sum, then the `j` parts from the slab before (which is odd and runs after it). A fixed
+/// order set by the slabs, which depend on the pair list alone: the same bits on any number of
+/// threads.
+///
+/// With `finish`, slab `k`'s grains are handed to it once their forces are complete (slabs `k - 1`
+/// and `k` done: no other slab adds into them), on whichever thread is free, without waiting for
+/// the other slabs; it returns false for a state that is no longer finite, and so does this
+/// function then.
 #[allow(clippy::too_many_arguments)]
 fn contact_forces<L: ContactLaw>(
     law: &L,
@@ -1067,7 +1067,8 @@ fn contact_forces<L: ContactLaw>(
     nl: &mut NeighbourList,
     scratch: &mut Scratch,
     how: Prepared,
-) {
+    finish: Option<&(dyn Fn(&mut ParticlesChunk) -> bool + Sync)>,
+) -> bool {
     let rebuild = how.moved.unwrap_or_else(|| nl.needs_rebuild(p));
     if rebuild {
         if how.sort {
@@ -1117,40 +1118,43 @@ fn contact_forces<L: ContactLaw>(
     debug_assert!(
         !L::HAS_HISTORY || (pair_history.len() == ctx.pairs.len() && wall_history.len() == ctx.wall_pairs.len())
     );
-    // Even slabs, then odd ones. Slab k adds into its own grains and those of slab k + 1 (every j of
-    // its pairs lies there, by construction of the slabs), so the slabs of one colour write
-    // disjoint grain windows [b_k, b_{k+2}) and run in parallel. Every grain then receives, in this
-    // order whatever the number of threads: the `j` parts from its own slab and its own sum (in slot
-    // order), then (for the grains of an odd slab's successor) those of the slab before. The same
-    // additions in the same order on any number of threads.
+    // Slab k adds into its own grains and those of slab k + 1 (every j of its pairs lies there, by
+    // construction of the slabs), so the slabs of one colour write disjoint grain windows
+    // [b_k, b_{k+2}) and run in parallel, and an odd slab waits only for its two neighbours: no
+    // barrier between the colours, nor before the finishing of the grains.
     //
-    //
-    // Within a colour each thread has a home range of slabs (contiguous, balanced by slots and
-    // grains) that it runs step after step, so that it finds in its cache the grains it wrote in the
-    // pass before, and then takes what is left of the others' ([`sched::affine`]). Which thread
-    // runs a slab changes no bit.
+    // Each thread has a home range of slabs (contiguous, balanced by slots and grains) that it runs
+    // step after step, so that it finds in its cache the grains it wrote in the pass before, and then
+    // takes what is ready of the others' ([`sched::slabs`]). Which thread runs a slab changes no bit.
     let mut bounds = Vec::new();
-    let threads = rayon::current_num_threads();
-    for colour in 0..2 {
-        let count = (m + 1 - colour) / 2;
-        let work = |t: usize| {
-            let k = colour + 2 * t;
-            let (a, b) = (slabs[k] as usize, slabs[k + 1] as usize);
-            (pair_start[b] - pair_start[a]) as usize + (wall_start[b] - wall_start[a]) as usize + (b - a)
-        };
-        sched::balanced((0..count).map(work), threads, &mut bounds);
-        sched::affine(
-            &bounds,
-            || (),
-            |_, t| {
-                let k = colour + 2 * t;
-                let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
-                // SAFETY: each slab of the colour is handed out once, and within one colour the
-                // grain windows a..e of the slabs are disjoint (slab k's window ends where slab
-                // k + 2's begins), as are their slot ranges (their own slabs).
-                let s = unsafe { shared.slab(&ctx, a, b, e) };
-                slab(&ctx, a, b, keep_pair_forces, s);
-            },
-        );
-    }
+    let work = |k: usize| {
+        let (a, b) = (slabs[k] as usize, slabs[k + 1] as usize);
+        (pair_start[b] - pair_start[a]) as usize + (wall_start[b] - wall_start[a]) as usize + (b - a)
+    };
+    sched::balanced((0..m).map(work), rayon::current_num_threads(), &mut bounds);
+    let source = p.chunk_source(CHUNK);
+    let finish_slab = finish.map(|f| {
+        move |sound: &mut bool, k: usize| {
+            // SAFETY: the scheduler runs F_k once, after the only slabs that write these grains'
+            // forces (k - 1 and k), and no slab reads the grain arrays (they read the views).
+            let mut g = unsafe { source.range(slabs[k] as usize, slabs[k + 1] as usize) };
+            *sound &= f(&mut g);
+        }
+    });
+    sched::slabs(
+        &bounds,
+        |k| {
+            let (a, b, e) = (slabs[k] as usize, slabs[k + 1] as usize, slabs[(k + 2).min(m)] as usize);
+            // SAFETY: the scheduler runs each slab once, and never two slabs whose grain windows
+            // a..e overlap at once (k and k + 1; slab k's window ends where slab k + 2's begins),
+            // nor a slab with the finishing of grains in its window; the slot ranges are their
+            // own slabs'.
+            let s = unsafe { shared.slab(&ctx, a, b, e) };
+            slab(&ctx, a, b, keep_pair_forces, s);
+        },
+        finish_slab.as_ref().map(|f| f as &(dyn Fn(&mut bool, usize) + Sync)),
+        || true,
+    )
+    .into_iter()
+    .all(|s| s)
 }
