@@ -12,7 +12,7 @@
 //! order of every grain's sum, so results do not depend on the number of threads.
 
 use crate::contact::TangentialHistory;
-use crate::walls::Wall;
+use crate::walls::{PreparedShape, Wall};
 use crate::{Particles, Vec3};
 use rayon::prelude::*;
 
@@ -320,13 +320,16 @@ impl NeighbourList {
         // Wall candidates, per chunk of grains in parallel, then concatenated in grain order.
         let all = self.all_wall_candidates;
         let skin = self.skin;
+        let shapes: Vec<Option<PreparedShape>> =
+            walls.iter().map(|w| w.enabled.then(|| PreparedShape::new(&w.shape))).collect();
         let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
             .into_par_iter()
             .map(|c| {
                 let mut out = Vec::new();
                 for i in c * PAR_MIN..((c + 1) * PAR_MIN).min(n) {
-                    for (w, wall) in walls.iter().enumerate() {
-                        if wall.enabled && (all || wall.shape.gap(&particles.position[i], particles.radius[i]) < skin) {
+                    for (w, shape) in shapes.iter().enumerate() {
+                        let Some(shape) = shape else { continue };
+                        if all || shape.gap(&particles.position[i], particles.radius[i]) < skin {
                             out.push([i as u32, w as u32]);
                         }
                     }

@@ -134,54 +134,10 @@ impl WallShape {
     }
 
     /// A lower bound on the distance from the surface of a sphere of `radius` (m) centred at `c`
-    /// to this wall (m); negative when they overlap. Used to build the wall candidate lists.
+    /// to this wall (m); negative when they overlap. Used to build the wall candidate lists
+    /// (through [`PreparedShape`], the same bits).
     pub fn gap(&self, c: &Vec3, radius: f64) -> f64 {
-        match *self {
-            WallShape::Plane { point, normal } => {
-                let s = (c - point).dot(&normal);
-                if s < -radius { f64::INFINITY } else { s - radius }
-            }
-            WallShape::Disc { z, radius: rd } => {
-                let s = c.z - z;
-                if s < -radius {
-                    return f64::INFINITY;
-                }
-                // Beyond the rim, the distance to the rim circle (the disc acts on centres within it).
-                let (_, r) = radial(c);
-                if r < rd { s - radius } else { ((r - rd).powi(2) + s * s).sqrt() - radius }
-            }
-            WallShape::Cone { theta, orifice_radius, top_radius } => {
-                let (_, r) = radial(c);
-                let (sin, cos) = theta.sin_cos();
-                let s = -r * sin + c.z * cos;
-                let t = r * cos + c.z * sin;
-                let t_clamped = t.clamp(orifice_radius / cos, top_radius / cos);
-                if t == t_clamped {
-                    // Beside the frustum: the signed distance (negative for a grain pushed through).
-                    s - radius
-                } else {
-                    (s * s + (t - t_clamped).powi(2)).sqrt() - radius
-                }
-            }
-            WallShape::OrificeEdge { theta, orifice_radius, edge_radius } => {
-                let (_, r) = radial(c);
-                let (sin, cos) = theta.sin_cos();
-                let rc = orifice_radius + edge_radius * sin;
-                let zc = orifice_radius * theta.tan() - edge_radius * cos;
-                ((rc - r).powi(2) + (zc - c.z).powi(2)).sqrt() - edge_radius - radius
-            }
-            WallShape::Cylinder { radius: rc, z_min, z_max } => {
-                let (_, r) = radial(c);
-                let dz = if c.z < z_min {
-                    z_min - c.z
-                } else if c.z > z_max {
-                    c.z - z_max
-                } else {
-                    0.0
-                };
-                ((rc - r).powi(2) + dz * dz).sqrt() - radius
-            }
-        }
+        PreparedShape::new(self).gap(c, radius)
     }
 }
 
@@ -318,6 +274,53 @@ impl PreparedShape {
                     overlap: radius - s,
                     r_eff: radius,
                 })
+            }
+        }
+    }
+
+    /// A lower bound on the distance from the surface of a sphere of `radius` (m) centred at `c`
+    /// to this wall (m); negative when they overlap. Used to build the wall candidate lists.
+    pub fn gap(&self, c: &Vec3, radius: f64) -> f64 {
+        match *self {
+            PreparedShape::Plane { point, normal } => {
+                let s = (c - point).dot(&normal);
+                if s < -radius { f64::INFINITY } else { s - radius }
+            }
+            PreparedShape::Disc { z, radius: rd } => {
+                let s = c.z - z;
+                if s < -radius {
+                    return f64::INFINITY;
+                }
+                // Beyond the rim, the distance to the rim circle (the disc acts on centres within it).
+                let (_, r) = radial(c);
+                if r < rd { s - radius } else { ((r - rd).powi(2) + s * s).sqrt() - radius }
+            }
+            PreparedShape::Cone { sin, cos, t_min, t_max } => {
+                let (_, r) = radial(c);
+                let s = -r * sin + c.z * cos;
+                let t = r * cos + c.z * sin;
+                let t_clamped = t.clamp(t_min, t_max);
+                if t == t_clamped {
+                    // Beside the frustum: the signed distance (negative for a grain pushed through).
+                    s - radius
+                } else {
+                    (s * s + (t - t_clamped).powi(2)).sqrt() - radius
+                }
+            }
+            PreparedShape::OrificeEdge { rc, zc, edge_radius, .. } => {
+                let (_, r) = radial(c);
+                ((rc - r).powi(2) + (zc - c.z).powi(2)).sqrt() - edge_radius - radius
+            }
+            PreparedShape::Cylinder { radius: rc, z_min, z_max } => {
+                let (_, r) = radial(c);
+                let dz = if c.z < z_min {
+                    z_min - c.z
+                } else if c.z > z_max {
+                    c.z - z_max
+                } else {
+                    0.0
+                };
+                ((rc - r).powi(2) + dz * dz).sqrt() - radius
             }
         }
     }
