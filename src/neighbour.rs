@@ -31,6 +31,9 @@ pub struct NeighbourList {
     pub wall_history: Vec<TangentialHistory>,
     /// For grain `p`, the pair slots that involve it are `incidence[incidence_start[p]..incidence_start[p+1]]`,
     /// each encoded as `2 * slot + side` (side 0: `p` is `i`, side 1: `p` is `j`), in increasing order.
+    /// Only [`Self::forget_grain`] needs them (at a reinsertion), so they are built there, on demand,
+    /// and a rebuild empties them: a counting sort over every pair that would otherwise run, serial,
+    /// at every rebuild.
     pub incidence_start: Vec<u32>,
     /// See [`Self::incidence_start`].
     pub incidence: Vec<u32>,
@@ -195,9 +198,35 @@ impl NeighbourList {
         }
     }
 
+    /// The incidence lists ([`Self::incidence_start`]) of the current pairs for `n` grains: a
+    /// counting sort by grain, slots in increasing order per grain.
+    fn build_incidence(&mut self, n: usize) {
+        let mut count = vec![0u32; n + 1];
+        for p in &self.pairs {
+            count[p[0] as usize + 1] += 1;
+            count[p[1] as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        self.incidence_start = count.clone();
+        self.incidence = vec![0; 2 * self.pairs.len()];
+        for (slot, p) in self.pairs.iter().enumerate() {
+            for (side, &member) in p.iter().enumerate() {
+                let g = member as usize;
+                self.incidence[count[g] as usize] = 2 * slot as u32 + side as u32;
+                count[g] += 1;
+            }
+        }
+    }
+
     /// Forget the contact history of grain index `g` (it was moved, e.g. reinserted) and mark the
     /// list stale.
     pub fn forget_grain(&mut self, g: usize) {
+        let n = self.reference.len();
+        if !self.pair_history.is_empty() && self.incidence_start.len() != n + 1 {
+            self.build_incidence(n);
+        }
         if g + 1 < self.incidence_start.len() && !self.pair_history.is_empty() {
             for k in self.incidence_start[g] as usize..self.incidence_start[g + 1] as usize {
                 self.pair_history[(self.incidence[k] >> 1) as usize] = TangentialHistory::NEW;
@@ -358,24 +387,9 @@ impl NeighbourList {
             };
         }
 
-        // Incidence lists (counting sort by grain), slots in increasing order per grain.
-        let mut count = vec![0u32; n + 1];
-        for p in &self.pairs {
-            count[p[0] as usize + 1] += 1;
-            count[p[1] as usize + 1] += 1;
-        }
-        for k in 0..n {
-            count[k + 1] += count[k];
-        }
-        self.incidence_start = count.clone();
-        self.incidence = vec![0; 2 * self.pairs.len()];
-        for (slot, p) in self.pairs.iter().enumerate() {
-            for (side, &member) in p.iter().enumerate() {
-                let g = member as usize;
-                self.incidence[count[g] as usize] = 2 * slot as u32 + side as u32;
-                count[g] += 1;
-            }
-        }
+        // The incidence lists of the old slots are stale: built again when asked for.
+        self.incidence_start.clear();
+        self.incidence.clear();
         self.pair_start.clear();
         self.ensure_pair_start(n);
         self.slabs.clear();
@@ -497,6 +511,7 @@ pub fn brute_force_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::walls::WallShape;
 
     /// A pair's spring is the displacement of its first grain relative to the second: when a
     /// reordering swaps which grain comes first, the carried spring must change sign (found when
@@ -522,5 +537,34 @@ mod tests {
         // An unchanged order carries the spring as it is.
         nl.rebuild_sorted(&mut p, &[]);
         assert_eq!(nl.pair_history[0].spring, -spring);
+    }
+
+    /// Forgetting a grain resets every slot it is in, as `i` or as `j`, pair or wall, and no other;
+    /// the incidence lists it needs are built on demand after a rebuild emptied them.
+    #[test]
+    fn forgetting_a_grain_resets_its_slots_only() {
+        // A row of four touching grains over a floor: pairs 0-1, 1-2, 2-3, each on the floor.
+        let mut p = Particles::new(false);
+        for k in 0..4 {
+            p.push_sphere(Vec3::new(0.0099 * k as f64, 0.0, 0.005), Vec3::zeros(), Vec3::zeros(), 0.005, 8000.0)
+                .unwrap();
+        }
+        let floor = Wall::new("floor", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() });
+        let walls = [floor];
+        let mut nl = NeighbourList::new(0.001);
+        nl.rebuild(&p, &walls);
+        assert_eq!(nl.pairs, vec![[0, 1], [1, 2], [2, 3]]);
+        assert_eq!(nl.wall_pairs.len(), 4);
+        assert!(nl.incidence.is_empty(), "a rebuild leaves the incidence lists to be built on demand");
+        let used = TangentialHistory { spring: Vec3::new(1e-5, 0.0, 0.0), sliding: true };
+        nl.pair_history.iter_mut().for_each(|h| *h = used);
+        nl.wall_history.iter_mut().for_each(|h| *h = used);
+        nl.forget_grain(2);
+        assert_eq!(nl.pair_history, vec![used, TangentialHistory::NEW, TangentialHistory::NEW]);
+        assert_eq!(nl.wall_history, vec![used, used, TangentialHistory::NEW, used]);
+        assert!(nl.stale);
+        nl.forget_grain(0);
+        assert_eq!(nl.pair_history, vec![TangentialHistory::NEW; 3]);
+        assert_eq!(nl.wall_history, vec![TangentialHistory::NEW, used, TangentialHistory::NEW, used]);
     }
 }
