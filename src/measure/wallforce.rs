@@ -30,9 +30,9 @@ pub struct WallForces {
     pub bin: f64,
     /// Number of bins along the wall.
     pub bins: usize,
-    /// series[azimuth][bin][snapshot]: summed normal force (N).
+    /// `series[azimuth][bin][snapshot]`: summed normal force (N).
     pub series: [Vec<Vec<f64>>; 4],
-    /// rings[bin]: every contact's normal force (N).
+    /// `rings[bin]`: every contact's normal force (N).
     pub rings: Vec<Vec<f64>>,
 }
 
