@@ -1158,3 +1158,29 @@ fn contact_forces<L: ContactLaw>(
     .into_iter()
     .all(|s| s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The divergence check finds any infinite or NaN component, wherever it is (in the groups of
+    /// four or in the remainder), and passes every finite value, the largest and the subnormal too.
+    #[test]
+    fn finite_finds_every_non_finite_component() {
+        let good = [0.0, -0.0, 1.5, -3e-310, f64::MAX, f64::MIN, f64::MIN_POSITIVE];
+        for n in [1, 4, 7, 9] {
+            let v: Vec<Vec3> = (0..n).map(|k| Vec3::new(good[k % 7], good[(k + 3) % 7], good[(k + 5) % 7])).collect();
+            assert!(finite(&v), "{n} finite grains");
+            for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                for i in 0..n {
+                    for c in 0..3 {
+                        let mut w = v.clone();
+                        w[i][c] = bad;
+                        assert!(!finite(&w), "{bad} at grain {i} component {c} of {n}");
+                    }
+                }
+            }
+        }
+        assert!(finite(&[]));
+    }
+}
