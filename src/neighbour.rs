@@ -349,8 +349,7 @@ impl NeighbourList {
         // Wall candidates, per chunk of grains in parallel, then concatenated in grain order.
         let all = self.all_wall_candidates;
         let skin = self.skin;
-        let shapes: Vec<Option<PreparedShape>> =
-            walls.iter().map(|w| w.enabled.then(|| PreparedShape::new(&w.shape))).collect();
+        let shapes: Vec<Option<PreparedShape>> = PreparedShape::of(walls).collect();
         let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
             .into_par_iter()
             .map(|c| {

@@ -201,6 +201,11 @@ pub enum PreparedShape {
 }
 
 impl PreparedShape {
+    /// The walls prepared, in order; `None` for a disabled wall (it acts on no grain).
+    pub fn of(walls: &[Wall]) -> impl Iterator<Item = Option<PreparedShape>> + '_ {
+        walls.iter().map(|w| w.enabled.then(|| PreparedShape::new(&w.shape)))
+    }
+
     /// Prepare `shape`.
     pub fn new(shape: &WallShape) -> Self {
         match *shape {

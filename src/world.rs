@@ -1082,7 +1082,7 @@ fn contact_forces<L: ContactLaw>(
     nl.ensure_slabs(n);
     let Scratch { pair_out, wall_out, views, shapes } = scratch;
     shapes.clear();
-    shapes.extend(walls.iter().map(|w| w.enabled.then(|| PreparedShape::new(&w.shape))));
+    shapes.extend(PreparedShape::of(walls));
     wall_out.resize(nl.wall_pairs.len(), SlotOut::default());
     // A rebuild may have sorted the grains: the views filled before are then out of order.
     if how.moved.is_none() || rebuild {
@@ -1163,8 +1163,8 @@ fn contact_forces<L: ContactLaw>(
 mod tests {
     use super::*;
 
-    /// The divergence check finds any infinite or NaN component, wherever it is (in the groups of
-    /// four or in the remainder), and passes every finite value, the largest and the subnormal too.
+    /// The divergence check finds any infinite or NaN component, wherever it is in the slice, and
+    /// passes every finite value, the largest and the subnormal too.
     #[test]
     fn finite_finds_every_non_finite_component() {
         let good = [0.0, -0.0, 1.5, -3e-310, f64::MAX, f64::MIN, f64::MIN_POSITIVE];
