@@ -69,12 +69,30 @@ pub(crate) fn slabs<R: Send>(
     let m = bounds.last().copied().unwrap_or(0);
     let t = bounds.len().saturating_sub(1);
     if t < 2 || t != rayon::current_num_threads() || m < 2 {
-        // Even slabs, odd slabs, then the finishing: an order the dependencies allow.
+        // A wavefront, an order the dependencies allow that keeps each slab's grains in cache
+        // from its first task to its last: for each even k, S_k, then S_{k-1} (both its
+        // neighbours done), then F_{k-1} and F_k (S_{k-2}, S_{k-1} and S_k done); the last odd
+        // slab and its finishing at the end. (All even slabs, then all odd ones, then every
+        // finishing, read the whole state three times.)
         let mut acc = init();
-        (0..m).step_by(2).chain((1..m).step_by(2)).for_each(&slab);
-        if let Some(f) = finish {
-            (0..m).for_each(|k| f(&mut acc, k));
+        let mut finished = 0;
+        let mut finish_to = |acc: &mut R, end: usize| {
+            if let Some(f) = finish {
+                (finished..end).for_each(|k| f(acc, k));
+            }
+            finished = end;
+        };
+        for k in (0..m).step_by(2) {
+            slab(k);
+            if k > 0 {
+                slab(k - 1);
+            }
+            finish_to(&mut acc, k + 1);
         }
+        if m.is_multiple_of(2) && m > 0 {
+            slab(m - 1);
+        }
+        finish_to(&mut acc, m);
         return vec![acc];
     }
     // Task 2k is S_k, 2k + 1 is F_k. State: FREE, TAKEN (running), DONE.
