@@ -628,6 +628,11 @@ fn finite(v: &[Vec3]) -> bool {
 /// Grains per task of the per-grain passes of a step.
 const CHUNK: usize = 512;
 
+/// Pair slots sorted at a time by the contact sweep into those that touch and those that do not
+/// ([`Ctx::grains`]): a multiple of four, small enough for the two index buffers to stay in the
+/// first-level cache.
+const SWEEP_BLOCK: usize = 64;
+
 /// Fill the contact views of the grains of chunk `g`.
 /// The contact views, to cut the chunks of a per-grain pass from.
 struct ViewChunks(*mut GrainView, usize);
@@ -683,6 +688,22 @@ struct LaneOutput<T> {
     torque_j: V3<T>,
 }
 
+/// Whether grains whose centres are `dist2` (m²) apart and whose radii sum to `sum` (m) touch,
+/// per lane: closer than the sum of the radii and not at the same point. One formula for the
+/// sweep's sorting of slots and the kernel, so that both decide alike.
+#[inline(always)]
+fn touching_lanes<T: Lane>(dist2: T, sum: T) -> T::Mask {
+    dist2.lt(sum * sum) & !dist2.eq(T::splat(0.0))
+}
+
+/// Whether the grains of views `a` and `b` touch: [`touching_lanes`] on one lane, computed with
+/// the operations of [`pair_lanes`] (the same bits, so the same decision).
+#[inline(always)]
+fn touching(a: &GrainView, b: &GrainView) -> bool {
+    let v = |x: &Vec3| V3::new(x.x, x.y, x.z);
+    touching_lanes((v(&b.x) - v(&a.x)).norm_squared(), a.r + b.r)
+}
+
 /// The contacts between the grains `a` and `b` (one pair per lane): the contact
 /// geometry (normal from a reciprocal of the distance, the contact point at `R − ξ/2` from
 /// each centre), the law's [`ContactLaw::force_lanes`], and per lane a zero result and a fresh
@@ -695,12 +716,11 @@ fn pair_lanes<T: Lane, L: ContactLaw>(
     h: &mut LaneHistory<T>,
     dt: f64,
 ) -> LaneOutput<T> {
-    let zero = T::splat(0.0);
     let d = b.x - a.x;
     let ri = a.r;
     let sum = ri + b.r;
     let dist2 = d.norm_squared();
-    let touching = dist2.lt(sum * sum) & !dist2.eq(zero);
+    let touching = touching_lanes(dist2, sum);
     let dist = dist2.sqrt();
     let normal = d.scale(T::splat(1.0) / dist);
     let overlap = sum - dist;
@@ -823,6 +843,12 @@ fn slab_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool
             }
         }
         #[inline(always)]
+        fn apart(&mut self, slot: usize) {
+            if self.keep {
+                self.pair_out[slot - self.p0] = PairOut::default();
+            }
+        }
+        #[inline(always)]
         fn done(&mut self, g: usize, f: Vec3, t: Vec3) {
             self.force[g - self.a] += f;
             self.torque[g - self.a] += t;
@@ -879,6 +905,8 @@ fn slab<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
 trait Sink {
     /// The result of pair slot `slot`, whose second grain is `j`.
     fn pair(&mut self, slot: usize, j: usize, o: &SlotOut);
+    /// Pair slot `slot` does not touch: its result is zero.
+    fn apart(&mut self, slot: usize);
     /// Grain `g`'s own sum (its pair slots, then its wall slots): force (N), torque (N m).
     fn done(&mut self, g: usize, f: Vec3, t: Vec3);
 }
@@ -896,9 +924,9 @@ fn gather<W: Wide>(views: &[GrainView], idx: [usize; 4]) -> LaneInput<W> {
 
 impl<L: ContactLaw> Ctx<'_, L> {
     /// The own contacts of grains `a..b`: their pair slots (those where the grain is `i`) in slot
-    /// order, four at a time in lanes across grain boundaries (a last group of 1-3 padded with
-    /// copies of its last slot), each grain's wall slots after its pair
-    /// slots. Hands every pair result to `sink.pair` and every grain's sum, started from zero and
+    /// order, those whose grains touch four at a time in lanes across grain boundaries (a last
+    /// group of 1-3 padded with copies of its last slot), those whose grains are apart reset
+    /// without the kernel, each grain's wall slots after its pair slots. Hands every pair result to `sink.pair` and every grain's sum, started from zero and
     /// added in slot order, to `sink.done`. Each lane performs the operations of the one-slot
     /// kernel, so how the slots fall into groups does not change any bit. The history and
     /// wall-output slices start at slots `p0` and `w0`.
@@ -937,52 +965,84 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 g += 1;
             }};
         }
+        // The slots are taken in blocks: their grains' centres tell which touch; the slots of
+        // those that do not get a fresh history (and a zero force when kept) and nothing else, as
+        // the kernel would give them (a zero result added leaves every sum as it is: a sum that
+        // starts from +0 is never −0); the others go through the kernel four at a time, in slot
+        // order.
         let end = self.pair_start[b] as usize;
         let mut slot = self.pair_start[a] as usize;
-        while slot < end {
-            let n = (end - slot).min(4);
-            let ls = [slot, slot + 1.min(n - 1), slot + 2.min(n - 1), slot + 3.min(n - 1)];
-            let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
-            let is = [p[0][0] as usize, p[1][0] as usize, p[2][0] as usize, p[3][0] as usize];
-            let js = [p[0][1] as usize, p[1][1] as usize, p[2][1] as usize, p[3][1] as usize];
-            let ai = gather::<W>(self.views, is);
-            let bj = gather::<W>(self.views, js);
-            let mut h = LaneHistory::<W>::new();
-            if L::HAS_HISTORY {
-                let o = [
-                    &pair_history[ls[0] - p0],
-                    &pair_history[ls[1] - p0],
-                    &pair_history[ls[2] - p0],
-                    &pair_history[ls[3] - p0],
-                ];
-                let sx = W::load([o[0].spring.x, o[1].spring.x, o[2].spring.x, o[3].spring.x]);
-                let sy = W::load([o[0].spring.y, o[1].spring.y, o[2].spring.y, o[3].spring.y]);
-                let sz = W::load([o[0].spring.z, o[1].spring.z, o[2].spring.z, o[3].spring.z]);
-                let sliding = W::mask_load([o[0].sliding, o[1].sliding, o[2].sliding, o[3].sliding]);
-                h = LaneHistory { spring: V3::new(sx, sy, sz), sliding };
+        let mut touch = [0usize; SWEEP_BLOCK];
+        let mut apart = [0usize; SWEEP_BLOCK];
+        let mut queued = 0;
+        while slot < end || queued > 0 {
+            let stop = (slot + SWEEP_BLOCK - queued).min(end);
+            let mut n_apart = 0;
+            for s in slot..stop {
+                let [i, j] = self.pairs[s];
+                let t = touching(&self.views[i as usize], &self.views[j as usize]);
+                touch[queued] = s;
+                apart[n_apart] = s;
+                queued += t as usize;
+                n_apart += !t as usize;
             }
-            let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
-            let out = [
-                [o.force.x.store(), o.force.y.store(), o.force.z.store()],
-                [o.torque_i.x.store(), o.torque_i.y.store(), o.torque_i.z.store()],
-                [o.torque_j.x.store(), o.torque_j.y.store(), o.torque_j.z.store()],
-                [h.spring.x.store(), h.spring.y.store(), h.spring.z.store()],
-            ];
-            let sliding = W::mask_store(h.sliding);
-            let get = |q: usize, k: usize| Vec3::new(out[q][0][k], out[q][1][k], out[q][2][k]);
-            for k in 0..n {
-                while g < is[k] {
-                    finish!();
-                }
+            slot = stop;
+            for &s in &apart[..n_apart] {
                 if L::HAS_HISTORY {
-                    pair_history[slot + k - p0] = TangentialHistory { spring: get(3, k), sliding: sliding[k] };
+                    pair_history[s - p0] = TangentialHistory::NEW;
                 }
-                let o = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
-                f += o.force;
-                t += o.torque_i;
-                sink.pair(slot + k, js[k], &o);
+                sink.apart(s);
             }
-            slot += n;
+            // Whole groups of four while slots remain to be sorted; the rest at the end.
+            let ready = if slot < end { queued / 4 * 4 } else { queued };
+            let mut q = 0;
+            while q < ready {
+                let n = (ready - q).min(4);
+                let ls = [touch[q], touch[q + 1.min(n - 1)], touch[q + 2.min(n - 1)], touch[q + 3.min(n - 1)]];
+                let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
+                let is = [p[0][0] as usize, p[1][0] as usize, p[2][0] as usize, p[3][0] as usize];
+                let js = [p[0][1] as usize, p[1][1] as usize, p[2][1] as usize, p[3][1] as usize];
+                let ai = gather::<W>(self.views, is);
+                let bj = gather::<W>(self.views, js);
+                let mut h = LaneHistory::<W>::new();
+                if L::HAS_HISTORY {
+                    let o = [
+                        &pair_history[ls[0] - p0],
+                        &pair_history[ls[1] - p0],
+                        &pair_history[ls[2] - p0],
+                        &pair_history[ls[3] - p0],
+                    ];
+                    let sx = W::load([o[0].spring.x, o[1].spring.x, o[2].spring.x, o[3].spring.x]);
+                    let sy = W::load([o[0].spring.y, o[1].spring.y, o[2].spring.y, o[3].spring.y]);
+                    let sz = W::load([o[0].spring.z, o[1].spring.z, o[2].spring.z, o[3].spring.z]);
+                    let sliding = W::mask_load([o[0].sliding, o[1].sliding, o[2].sliding, o[3].sliding]);
+                    h = LaneHistory { spring: V3::new(sx, sy, sz), sliding };
+                }
+                let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
+                let out = [
+                    [o.force.x.store(), o.force.y.store(), o.force.z.store()],
+                    [o.torque_i.x.store(), o.torque_i.y.store(), o.torque_i.z.store()],
+                    [o.torque_j.x.store(), o.torque_j.y.store(), o.torque_j.z.store()],
+                    [h.spring.x.store(), h.spring.y.store(), h.spring.z.store()],
+                ];
+                let sliding = W::mask_store(h.sliding);
+                let get = |q: usize, k: usize| Vec3::new(out[q][0][k], out[q][1][k], out[q][2][k]);
+                for k in 0..n {
+                    while g < is[k] {
+                        finish!();
+                    }
+                    if L::HAS_HISTORY {
+                        pair_history[ls[k] - p0] = TangentialHistory { spring: get(3, k), sliding: sliding[k] };
+                    }
+                    let o = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
+                    f += o.force;
+                    t += o.torque_i;
+                    sink.pair(ls[k], js[k], &o);
+                }
+                q += n;
+            }
+            touch.copy_within(ready..queued, 0);
+            queued -= ready;
         }
         while g < b {
             finish!();
@@ -1162,6 +1222,42 @@ fn contact_forces<L: ContactLaw>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sweep gives every listed pair that does not touch a fresh history and a zero force, and
+    /// runs the law on every pair that does: on a loose random packing (about half
+    /// the listed pairs apart) whose histories were all set to a stale sliding spring, each slot's
+    /// history afterwards is fresh, and its kept force zero, exactly where the grains are apart
+    /// (a distance test of the test's own decides), and every touching slot's spring has moved on
+    /// from the stale one. Fails when the sweep skips the reset or drops touching slots.
+    #[test]
+    fn apart_slots_get_a_fresh_history_and_touching_ones_the_law() {
+        let p = crate::testing::random_packing(343, 10.1e-3, 0.2, 7);
+        let law = crate::contact::ThesisContact::THESIS;
+        let mut w = World::new(p, vec![], law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-3).unwrap();
+        w.keep_pair_forces = true;
+        w.compute_forces();
+        let stale = TangentialHistory { spring: Vec3::new(1e-7, -2e-7, 3e-7), sliding: true };
+        w.neighbours.pair_history.fill(stale);
+        w.compute_forces();
+        let p = &w.particles;
+        let (mut apart, mut touching) = (0, 0);
+        for (slot, pr) in w.neighbours.pairs.iter().enumerate() {
+            let (i, j) = (pr[0] as usize, pr[1] as usize);
+            let sum = p.radius[i] + p.radius[j];
+            let h = w.neighbours.pair_history[slot];
+            if (p.position[j] - p.position[i]).norm() < sum {
+                touching += 1;
+                // The law moved the spring on (a touching pair's is never left as it was).
+                assert!(h != TangentialHistory::NEW && h != stale, "touching slot {slot}: {h:?}");
+            } else {
+                apart += 1;
+                assert_eq!(h, TangentialHistory::NEW, "apart slot {slot} kept a stale history");
+                assert_eq!(w.pair_out[slot].force, Vec3::zeros());
+            }
+        }
+        // Both kinds, in numbers that make groups of four mix them.
+        assert!(apart > 100 && touching > 100, "{apart} apart, {touching} touching");
+    }
 
     /// The divergence check finds any infinite or NaN component, wherever it is in the slice, and
     /// passes every finite value, the largest and the subnormal too.
