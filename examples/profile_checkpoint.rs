@@ -1,8 +1,9 @@
 //! Step the world of a run checkpoint (thesis law) for a profiler:
 //! `cargo build --release --example profile_checkpoint` then e.g.
 //! `perf record -g target/release/examples/profile_checkpoint RUN/checkpoint.bin 2000 2`.
-//! Arguments: the checkpoint, steps (default 1000), threads (default 1); prints grain-steps per
-//! second. The world alone is stepped: no removal, reinsertion or output.
+//! Arguments: the checkpoint, steps (default 1000), threads (default 1), and a neighbour skin (m)
+//! to use instead of the run's; prints grain-steps per second. The world alone is stepped: no
+//! removal, reinsertion or output.
 
 use sablier::io::checkpoint::{self, AnyRun};
 
@@ -11,10 +12,15 @@ fn main() -> Result<(), sablier::Error> {
     let path = args.next().expect("usage: profile_checkpoint CHECKPOINT [steps] [threads]");
     let steps: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1_000);
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
+    let skin: Option<f64> = args.next().and_then(|a| a.parse().ok());
     let AnyRun::Thesis(mut run) = checkpoint::read(std::path::Path::new(&path))? else {
         panic!("a run of the thesis law expected");
     };
     let w = &mut run.world;
+    if let Some(skin) = skin {
+        w.neighbours.skin = skin;
+        w.neighbours.stale = true;
+    }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
     pool.install(|| -> Result<(), sablier::Error> {
         w.step()?;

@@ -38,6 +38,10 @@ pub struct ThreadsRow {
     pub speedup: f64,
     /// Parallel efficiency, speed-up over threads.
     pub efficiency: f64,
+    /// Grain-steps per second of as many independent one-thread copies of the world, stepped at
+    /// once (their sum): what the machine gives work that shares nothing, the ceiling of any
+    /// scheme's speed-up (`None` for one thread).
+    pub independent: Option<f64>,
     /// Final positions bitwise equal to the one-thread run's.
     pub identical: bool,
 }
@@ -52,6 +56,11 @@ pub fn threads(grains: usize, steps: u64, rounds: usize, max_threads: usize) -> 
 /// `steps` steps per thread count, the counts alternating round by round so that a slow spell of
 /// the machine falls on all of them; each count's rate is that of its median round (a round that a
 /// neighbour's burst slowed does not move it). And whether every count ends with the same bits.
+///
+/// For each count `t > 1` the same rounds also step `t` independent copies of the world at once,
+/// one thread each: on a machine whose cores share caches, memory or a host's time, their summed
+/// rate is below `t` times the one-thread rate, and that shortfall is the machine's, not the
+/// scheme's ([`ThreadsRow::independent`]).
 pub fn threads_on<L: ContactLaw>(
     base: &World<L>,
     steps: u64,
@@ -61,13 +70,35 @@ pub fn threads_on<L: ContactLaw>(
     let counts: Vec<usize> = (1..=max_threads.max(1)).collect();
     let pools: Vec<rayon::ThreadPool> = counts.iter().map(|&t| pool(t)).collect::<Result<_, _>>()?;
     let mut worlds: Vec<World<L>> = counts.iter().map(|_| base.clone()).collect();
+    let singles: Vec<rayon::ThreadPool> = (0..max_threads.max(1)).map(|_| pool(1)).collect::<Result<_, _>>()?;
+    let mut copies: Vec<World<L>> = singles.iter().map(|_| base.clone()).collect();
     let mut times = vec![Vec::new(); counts.len()];
+    let mut together = vec![Vec::new(); counts.len()];
+    let work = steps as f64 * base.particles.len() as f64;
     for _ in 0..rounds.max(1) {
         for (k, pool) in pools.iter().enumerate() {
             let w = &mut worlds[k];
             let start = Instant::now();
             pool.install(|| w.run_steps(steps))?;
             times[k].push(start.elapsed().as_secs_f64());
+            let t = counts[k];
+            if t > 1 {
+                let rates = std::thread::scope(|scope| {
+                    let runs: Vec<_> = copies[..t]
+                        .iter_mut()
+                        .zip(&singles)
+                        .map(|(c, single)| {
+                            scope.spawn(move || -> Result<f64, Error> {
+                                let start = Instant::now();
+                                single.install(|| c.run_steps(steps))?;
+                                Ok(work / start.elapsed().as_secs_f64())
+                            })
+                        })
+                        .collect();
+                    runs.into_iter().map(|r| r.join().expect("a copy's thread ends")).collect::<Result<Vec<_>, _>>()
+                })?;
+                together[k].push(rates.iter().sum::<f64>());
+            }
         }
     }
     let median = |t: &mut Vec<f64>| {
@@ -75,7 +106,6 @@ pub fn threads_on<L: ContactLaw>(
         t[t.len() / 2]
     };
     let time: Vec<f64> = times.iter_mut().map(median).collect();
-    let work = steps as f64 * base.particles.len() as f64;
     let reference = worlds[0].particles.clone();
     let same = |w: &World<L>| {
         w.particles.id == reference.id
@@ -93,6 +123,7 @@ pub fn threads_on<L: ContactLaw>(
             grain_steps_per_s: work / time[k],
             speedup: time[0] / time[k],
             efficiency: time[0] / time[k] / t as f64,
+            independent: (!together[k].is_empty()).then(|| median(&mut together[k].clone())),
             identical: same(&worlds[k]),
         })
         .collect())

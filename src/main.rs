@@ -168,6 +168,10 @@ enum BenchKind {
         /// Steps.
         #[arg(long, default_value_t = 2_000)]
         steps: u64,
+        /// Rounds, each a LIGGGHTS run, a sablier run and a LAMMPS run in turn (the median ratio
+        /// is the figure: on a shared machine single runs vary by tens of percent).
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
     },
 }
 
@@ -188,7 +192,7 @@ fn main() {
             BenchKind::Stability => bench_stability(),
             BenchKind::Accuracy => bench_accuracy(),
             BenchKind::AccuracyHopper { discharge } => bench_accuracy_hopper(discharge),
-            BenchKind::Liggghts { grains, steps } => bench_liggghts(grains, steps),
+            BenchKind::Liggghts { grains, steps, rounds } => bench_liggghts(grains, steps, rounds),
             BenchKind::Skip { grains, steps } => bench_skip(grains, steps),
         },
         Command::Analyze { run } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
@@ -632,10 +636,23 @@ fn bench_threads(
             rows
         }
     };
-    println!("| threads | grain-steps/s | speed-up | efficiency | same bits as 1 thread |\n|---|---|---|---|---|");
+    println!(
+        "| threads | grain-steps/s | speed-up | efficiency | same bits as 1 thread | as many one-thread copies at once, \
+         grain-steps/s | machine ceiling (copies / threads × 1 thread) | efficiency against the ceiling |\n\
+         |---|---|---|---|---|---|---|---|"
+    );
+    let one = rows[0].grain_steps_per_s;
     for r in &rows {
+        let ceiling = match r.independent {
+            Some(c) => format!(
+                "{c:.3e} | {:.0} % | {:.0} %",
+                100.0 * c / (r.threads as f64 * one),
+                100.0 * r.grain_steps_per_s / c
+            ),
+            None => "| |".into(),
+        };
         println!(
-            "| {} | {:.3e} | {:.2} | {:.0} % | {} |",
+            "| {} | {:.3e} | {:.2} | {:.0} % | {} | {ceiling} |",
             r.threads,
             r.grain_steps_per_s,
             r.speedup,
@@ -893,30 +910,62 @@ fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
     Ok(0)
 }
 
-fn bench_liggghts(grains: usize, steps: u64) -> Result<i32, Error> {
-    let t = sablier::bench::liggghts_throughput(grains, steps, Path::new("validation/scratch/bench"))?;
+fn bench_liggghts(grains: usize, steps: u64, rounds: usize) -> Result<i32, Error> {
+    if rounds == 0 {
+        return Err(Error::invalid("--rounds", 0, "an integer >= 1"));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    };
+    let (mut ours, mut ligs, mut lams, mut r_lig, mut r_lam) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut rows = String::new();
+    let mut lammps_version = None;
+    let mut version = String::new();
+    for round in 1..=rounds {
+        let t = sablier::bench::liggghts_throughput(grains, steps, Path::new("validation/scratch/bench"))?;
+        let lammps = sablier::bench::lammps_throughput(grains, steps, Path::new("validation/scratch/bench-lammps"));
+        let lam = match lammps {
+            Ok((l, v)) => {
+                lammps_version = Some(v);
+                lams.push(l);
+                r_lam.push(t.sablier / l);
+                format!("{l:.3e} | {:.2}", t.sablier / l)
+            }
+            Err(e) => {
+                eprintln!("(LAMMPS not measured: {e})");
+                "n/a | n/a".into()
+            }
+        };
+        rows += &format!(
+            "| {round} | {:.3e} ({:.0} % pair) | {:.3e} | {:.2} | {lam} |\n",
+            t.liggghts,
+            100.0 * t.liggghts_pair_fraction,
+            t.sablier,
+            t.sablier / t.liggghts
+        );
+        ours.push(t.sablier);
+        ligs.push(t.liggghts);
+        r_lig.push(t.sablier / t.liggghts);
+        version = t.version;
+    }
     println!(
-        "bench liggghts: packed box of {} grains, hertz tangential history, 6 plane walls, dt 1e-5 s, {} steps, one thread each ({})",
-        t.grains,
-        t.steps,
+        "bench liggghts: packed box of {grains} grains, hertz tangential history, 6 plane walls, dt 1e-5 s, {steps} steps, \
+         one thread each, {rounds} rounds of LIGGGHTS, sablier, LAMMPS in turn ({})",
         machine()
     );
-    println!("{}", t.version);
-    let lammps = sablier::bench::lammps_throughput(grains, steps, Path::new("validation/scratch/bench-lammps"));
+    println!("{version}; {}", lammps_version.as_deref().unwrap_or("LAMMPS not run"));
     println!(
-        "| code | grain-steps/s |\n|---|---|\n| LIGGGHTS (pair {:.0} % of its loop) | {:.3e} |\n| sablier | {:.3e} |\n| ratio sablier/LIGGGHTS | {:.2} |",
-        100.0 * t.liggghts_pair_fraction,
-        t.liggghts,
-        t.sablier,
-        t.sablier / t.liggghts
+        "| round | LIGGGHTS grain-steps/s | sablier grain-steps/s | sablier/LIGGGHTS | LAMMPS grain-steps/s | sablier/LAMMPS |"
     );
-    match lammps {
-        Ok((l, version)) => println!(
-            "| LAMMPS, gran/hertz/history ({version}) | {l:.3e} |\n| ratio sablier/LAMMPS | {:.2} |",
-            t.sablier / l
-        ),
-        Err(e) => println!("(LAMMPS not measured: {e})"),
-    }
+    println!("|---|---|---|---|---|---|");
+    print!("{rows}");
+    let med_lam =
+        if lams.is_empty() { "n/a | n/a".to_string() } else { format!("{:.3e} | {:.2}", median(lams), median(r_lam)) };
+    println!("| median | {:.3e} | {:.3e} | **{:.2}** | {med_lam} |", median(ligs), median(ours), median(r_lig.clone()));
+    let (lo, hi) = r_lig.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    println!("ratio sablier/LIGGGHTS over the rounds: {lo:.2}-{hi:.2}, median {:.2}", median(r_lig));
     Ok(0)
 }
 
