@@ -2,8 +2,9 @@
 //!
 //! The list holds every pair closer than `R_i + R_j + skin` and every grain-wall pair with a gap
 //! below the skin. It stays valid until some grain has moved more than half the skin since the
-//! last build; then [`NeighbourList::needs_rebuild`] says so and [`NeighbourList::rebuild`] bins
-//! the grains in cells of side `2 R_max + skin` and rebuilds it.
+//! last build (or, for a fast grain far from every grain and wall not in its lists, more: its own
+//! margin, [`NeighbourList::reach`]); then [`NeighbourList::needs_rebuild`] says so and
+//! [`NeighbourList::rebuild`] bins the grains in cells of side `2 R_max + skin` and rebuilds it.
 //!
 //! The list also owns the contact history: one [`TangentialHistory`] slot per pair, in the world
 //! frame, keyed by the pair of stable grain ids, carried across rebuilds, created fresh on first
@@ -52,6 +53,12 @@ pub struct NeighbourList {
     pub slabs: Vec<u32>,
     /// Positions at the last build (m).
     reference: Vec<Vec3>,
+    /// Per grain, the squared distance (m²) it may move from its reference position before the
+    /// list can miss a contact of it: `(s_k/2)²` for most grains, more for a fast grain that is
+    /// far from every grain and wall not in its lists (`grain_reach`). Empty: `(s_k/2)²` for
+    /// every grain (after a checkpoint is read, for one). Not serialised.
+    #[serde(skip)]
+    reach: Vec<f64>,
     /// Number of builds so far.
     pub builds: u64,
     /// Set when something outside the grains changed (a wall switched): forces a rebuild.
@@ -133,6 +140,17 @@ impl NeighbourList {
         self.reference.capacity()
     }
 
+    /// Per grain, the squared distance (m²) it may move from its position at the last build
+    /// before the list must be rebuilt (empty until a build: half the skin for every grain).
+    pub fn reach(&self) -> &[f64] {
+        &self.reach
+    }
+
+    /// Restore the reach of a checkpoint (one per grain of the last build, or empty).
+    pub(crate) fn set_reach(&mut self, reach: Vec<f64>) {
+        self.reach = reach;
+    }
+
     /// True when the list must be rebuilt: some grain moved more than half the skin since the
     /// last build, the grain count changed, or the list was marked stale.
     pub fn needs_rebuild(&self, particles: &Particles) -> bool {
@@ -151,11 +169,21 @@ impl NeighbourList {
     }
 
     /// True when one of the grains `start .. start + positions.len()`, now at `positions` (m), moved
-    /// more than half the skin since the last build. Needs [`Self::tracks`].
+    /// further than its reach since the last build (half the skin, or more for a fast grain far
+    /// from the grains and walls not in its lists: see [`Self::reach`]). Needs [`Self::tracks`].
     pub fn moved(&self, start: usize, positions: &[Vec3]) -> bool {
-        let half2 = 0.25 * self.skin * self.skin;
         let reference = &self.reference[start..start + positions.len()];
-        positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
+        if self.reach.len() == self.reference.len() {
+            let reach = &self.reach[start..start + positions.len()];
+            positions
+                .iter()
+                .zip(reference)
+                .zip(reach)
+                .fold(false, |moved, ((p, r), &reach)| moved | ((p - r).norm_squared() > reach))
+        } else {
+            let half2 = 0.25 * self.skin * self.skin;
+            positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
+        }
     }
 
     /// Derive [`Self::pair_start`] for `n` grains from the sorted pairs, unless it is there already
@@ -328,7 +356,8 @@ impl NeighbourList {
     fn build(&mut self, particles: &Particles, walls: &[Wall], carry: Option<Carry>, old_of: Option<&[usize]>) {
         let n = particles.len();
         let old = |k: usize| old_of.map_or(k, |o| o[k]);
-        self.pairs = build_pairs(particles, self.skin);
+        let grid = Grid::new(particles, self.skin);
+        self.pairs = grid.as_ref().map_or_else(Vec::new, |g| g.pairs(particles, self.skin));
         if !self.group.is_empty() {
             let group = &self.group;
             self.pairs.retain(|p| group[p[0] as usize] != group[p[1] as usize]);
@@ -394,6 +423,7 @@ impl NeighbourList {
         self.slabs.clear();
         self.ensure_slabs(n);
         self.reference = particles.position.clone();
+        self.reach = grain_reach(particles, walls, grid.as_ref(), &self.group, self.skin, self.all_wall_candidates);
         self.builds += 1;
         self.stale = false;
     }
@@ -404,68 +434,112 @@ const PAR_MIN: usize = 512;
 
 /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted, by cell binning.
 pub fn build_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
-    let n = particles.len();
-    if n < 2 {
-        return Vec::new();
-    }
-    let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
-    let mut lo = Vec3::repeat(f64::INFINITY);
-    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-    for p in &particles.position {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    let mut cell = 2.0 * r_max + skin;
-    // Keep the grid at most a few cells per grain, even when a few grains are far away.
-    let extent = hi - lo;
-    let max_cells = (8 * n).max(64) as f64;
-    loop {
-        let cells = (extent / cell).map(|e| e.floor() + 1.0);
-        if cells.x * cells.y * cells.z <= max_cells {
-            break;
+    Grid::new(particles, skin).map_or_else(Vec::new, |g| g.pairs(particles, skin))
+}
+
+/// The grains binned in cubic cells of side at least `2 R_max + skin` over their bounding box:
+/// every pair closer than `R_i + R_j + skin` lies in neighbouring cells.
+struct Grid {
+    /// Lower corner of the box (m).
+    lo: Vec3,
+    /// Cell side (m).
+    cell: f64,
+    /// Cells along x, y, z.
+    dims: [usize; 3],
+    /// The grains of cell `c` are `members[start[c]..start[c + 1]]`, in increasing order.
+    start: Vec<u32>,
+    members: Vec<u32>,
+    /// Largest radius (m).
+    r_max: f64,
+}
+
+impl Grid {
+    /// The grid of `particles` for a list with this skin (m); None for fewer than two grains.
+    fn new(particles: &Particles, skin: f64) -> Option<Self> {
+        let n = particles.len();
+        if n < 2 {
+            return None;
         }
-        cell *= 1.25;
+        let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for p in &particles.position {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let mut cell = 2.0 * r_max + skin;
+        // Keep the grid at most a few cells per grain, even when a few grains are far away.
+        let extent = hi - lo;
+        let max_cells = (8 * n).max(64) as f64;
+        loop {
+            let cells = (extent / cell).map(|e| e.floor() + 1.0);
+            if cells.x * cells.y * cells.z <= max_cells {
+                break;
+            }
+            cell *= 1.25;
+        }
+        let d = (extent / cell).map(|e| e.floor() as usize + 1);
+        let mut grid = Grid { lo, cell, dims: [d.x, d.y, d.z], start: Vec::new(), members: vec![0u32; n], r_max };
+        let ncell = d.x * d.y * d.z;
+        let mut start = vec![0u32; ncell + 1];
+        let cells: Vec<usize> = particles.position.iter().map(|p| grid.flat(grid.cell_of(p))).collect();
+        for &c in &cells {
+            start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        for (i, &c) in cells.iter().enumerate() {
+            grid.members[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        grid.start = start;
+        Some(grid)
     }
-    let dims = (extent / cell).map(|e| e.floor() as usize + 1);
-    let cell_of = |p: &Vec3| -> [usize; 3] {
-        let c = (p - lo) / cell;
-        [(c.x as usize).min(dims.x - 1), (c.y as usize).min(dims.y - 1), (c.z as usize).min(dims.z - 1)]
-    };
-    let flat = |c: [usize; 3]| (c[2] * dims.y + c[1]) * dims.x + c[0];
-    let ncell = dims.x * dims.y * dims.z;
-    let mut start = vec![0u32; ncell + 1];
-    let cells: Vec<usize> = particles.position.iter().map(|p| flat(cell_of(p))).collect();
-    for &c in &cells {
-        start[c + 1] += 1;
+
+    /// The cell of a point of the box.
+    fn cell_of(&self, p: &Vec3) -> [usize; 3] {
+        let c = (p - self.lo) / self.cell;
+        let d = self.dims;
+        [(c.x as usize).min(d[0] - 1), (c.y as usize).min(d[1] - 1), (c.z as usize).min(d[2] - 1)]
     }
-    for c in 0..ncell {
-        start[c + 1] += start[c];
+
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; n];
-    for (i, &c) in cells.iter().enumerate() {
-        members[fill[c] as usize] = i as u32;
-        fill[c] += 1;
+
+    /// The grains of the rows of three cells around cell `c` (nine rows, each in increasing
+    /// order): every grain of the 27 cells around it.
+    fn rows(&self, c: [usize; 3]) -> impl Iterator<Item = &[u32]> {
+        let d = self.dims;
+        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(d[0] - 1));
+        (c[2].saturating_sub(1)..=(c[2] + 1).min(d[2] - 1)).flat_map(move |z| {
+            (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| {
+                // The three cells x0..=x1 of a row are consecutive in `members`.
+                &self.members
+                    [self.start[self.flat([x0, y, z])] as usize..self.start[self.flat([x1, y, z]) + 1] as usize]
+            })
+        })
     }
-    // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] uses the same grid unless
-    // it had to be coarsened) are listed in increasing order.
-    let in_cell_order = members.windows(2).all(|w| w[0] < w[1]);
-    // Per chunk of grains in parallel, each grain's partners in increasing order, then the chunks
-    // concatenated in grain order: sorted pairs, the same on any number of threads.
-    let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
-        .into_par_iter()
-        .map(|chunk| {
-            let mut out = Vec::new();
-            for i in chunk * PAR_MIN..((chunk + 1) * PAR_MIN).min(n) {
-                let first = out.len();
-                let pi = particles.position[i];
-                let ri = particles.radius[i];
-                let c = cell_of(&pi);
-                let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(dims.x - 1));
-                for z in c[2].saturating_sub(1)..=(c[2] + 1).min(dims.z - 1) {
-                    for y in c[1].saturating_sub(1)..=(c[1] + 1).min(dims.y - 1) {
-                        // The three cells x0..=x1 of a row are consecutive in `members`.
-                        let row = &members[start[flat([x0, y, z])] as usize..start[flat([x1, y, z]) + 1] as usize];
+
+    /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted.
+    fn pairs(&self, particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
+        let n = particles.len();
+        // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] uses the same grid unless
+        // it had to be coarsened) are listed in increasing order.
+        let in_cell_order = self.members.windows(2).all(|w| w[0] < w[1]);
+        // Per chunk of grains in parallel, each grain's partners in increasing order, then the
+        // chunks concatenated in grain order: sorted pairs, the same on any number of threads.
+        let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
+            .into_par_iter()
+            .map(|chunk| {
+                let mut out = Vec::new();
+                for i in chunk * PAR_MIN..((chunk + 1) * PAR_MIN).min(n) {
+                    let first = out.len();
+                    let pi = particles.position[i];
+                    let ri = particles.radius[i];
+                    for row in self.rows(self.cell_of(&pi)) {
                         // In cell order the row is in increasing order: skip the members up to
                         // `i` at once rather than test each (a test the branch predictor cannot
                         // learn when the grains are not sorted).
@@ -481,15 +555,98 @@ pub fn build_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
                             }
                         }
                     }
+                    out[first..].sort_unstable_by_key(|p| p[1]);
                 }
-                out[first..].sort_unstable_by_key(|p| p[1]);
+                out
+            })
+            .collect();
+        let mut pairs = Vec::with_capacity(per_chunk.iter().map(Vec::len).sum());
+        per_chunk.iter().for_each(|c| pairs.extend_from_slice(c));
+        pairs
+    }
+}
+
+/// How far (squared, m²) each grain may move from where it is before the lists of this build can
+/// miss one of its contacts.
+///
+/// A pair `i, j` not in the list has a gap `g_ij = |r_ij| − R_i − R_j ≥ s_k` (the skin); it cannot
+/// touch while `d_i + d_j < g_ij`, `d` being the displacements since the build. With a margin
+/// `m_i ≤ g_ij` for every such pair of grain `i`, and `m_i ≤ 2 g_iw` for every wall `w` not in its
+/// candidates (gap `g_iw ≥ s_k`), displacements `d_i < m_i / 2` keep every list complete. The
+/// margin `s_k` holds for every grain (the usual half-skin rule); a grain faster than half the
+/// fastest, which would use up its half skin first, gets its own margin: the smallest gap to a grain
+/// of the 27 cells around it that is not its partner (members of one clump excepted: they never
+/// touch), to any grain beyond those cells (no nearer than the faces of the block of cells, less
+/// `R_i + R_max`), and twice the smallest gap to a wall not in its candidates; 1 % is kept back
+/// for rounding. A grain falling alone below a hopper's orifice may then move several times
+/// further than half the skin before a rebuild.
+fn grain_reach(
+    particles: &Particles,
+    walls: &[Wall],
+    grid: Option<&Grid>,
+    group: &[u32],
+    skin: f64,
+    all_walls: bool,
+) -> Vec<f64> {
+    let n = particles.len();
+    let half2 = 0.25 * skin * skin;
+    let mut reach = vec![half2; n];
+    let Some(grid) = grid else { return reach };
+    let v2_max = particles.velocity.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
+    let fast: Vec<usize> = (0..n).filter(|&i| particles.velocity[i].norm_squared() > 0.25 * v2_max).collect();
+    let shapes: Vec<Option<PreparedShape>> = PreparedShape::of(walls).collect();
+    let margins: Vec<f64> = fast
+        .par_iter()
+        .with_min_len(64)
+        .map(|&i| {
+            let (pi, ri) = (particles.position[i], particles.radius[i]);
+            let c = grid.cell_of(&pi);
+            // Beyond the block of 27 cells: no nearer than its faces (none at the box's edges,
+            // outside which there are no grains).
+            let mut beyond = f64::INFINITY;
+            for a in 0..3 {
+                let x = pi[a] - grid.lo[a];
+                if c[a] >= 1 {
+                    beyond = beyond.min(x - (c[a] - 1) as f64 * grid.cell);
+                }
+                if c[a] + 1 < grid.dims[a] {
+                    beyond = beyond.min((c[a] + 2) as f64 * grid.cell - x);
+                }
             }
-            out
+            let mut m = beyond - ri - grid.r_max;
+            for row in grid.rows(c) {
+                for &j in row {
+                    let j = j as usize;
+                    if j == i || (!group.is_empty() && group[i] == group[j]) {
+                        continue;
+                    }
+                    let rj = particles.radius[j];
+                    let cut = ri + rj + skin;
+                    let d2 = (particles.position[j] - pi).norm_squared();
+                    // A partner (in the list) or farther than the margin found: no bound.
+                    if d2 < cut * cut || d2 >= (m + ri + rj) * (m + ri + rj) {
+                        continue;
+                    }
+                    m = m.min(d2.sqrt() - ri - rj);
+                }
+            }
+            if !all_walls {
+                for shape in shapes.iter().flatten() {
+                    let gap = shape.gap(&pi, ri);
+                    if gap >= skin {
+                        m = m.min(2.0 * gap);
+                    }
+                }
+            }
+            // At most a cell (an isolated grain's block may have no faces and no other grain).
+            let m = (0.99 * m).min(grid.cell).max(skin);
+            0.25 * m * m
         })
         .collect();
-    let mut pairs = Vec::with_capacity(per_chunk.iter().map(Vec::len).sum());
-    per_chunk.iter().for_each(|c| pairs.extend_from_slice(c));
-    pairs
+    for (&i, m) in fast.iter().zip(margins) {
+        reach[i] = m;
+    }
+    reach
 }
 
 /// All pairs `i < j` closer than `R_i + R_j + skin`, by the O(N²) loop; the reference for tests.
@@ -540,6 +697,65 @@ mod tests {
 
     /// Forgetting a grain resets every slot it is in, as `i` or as `j`, pair or wall, and no other;
     /// the incidence lists it needs are built on demand after a rebuild emptied them.
+    /// A grain may move as far as its reach without the lists missing a contact. On a loose
+    /// random packing over a floor, with a tenth of the grains ten times faster (so that they get
+    /// reaches beyond half the skin), each such grain is pushed by its reach straight towards the
+    /// nearest grain not in its list while that grain is pushed towards it by its own reach, and
+    /// towards the floor: the pair must stay apart and the grain above the floor. Fails when the
+    /// reach is the whole margin instead of half of it, or twice the floor gap.
+    #[test]
+    fn a_grain_moved_within_its_reach_misses_no_contact() {
+        let mut p = crate::testing::random_packing(512, 11.5e-3, 0.05, 3);
+        for i in (0..p.len()).step_by(10) {
+            p.velocity[i] *= 10.0;
+        }
+        let floor = Wall::new("floor", WallShape::Plane { point: Vec3::new(0.0, 0.0, -7.5e-3), normal: Vec3::z() });
+        let walls = [floor];
+        let skin = 1e-3;
+        let mut nl = NeighbourList::new(skin);
+        nl.rebuild(&p, &walls);
+        let reach = nl.reach().to_vec();
+        let listed: std::collections::HashSet<[u32; 2]> = nl.pairs.iter().copied().collect();
+        let half = 0.25 * skin * skin;
+        let far: Vec<usize> = (0..p.len()).filter(|&i| reach[i] > 1.5 * half).collect();
+        assert!(far.len() > 10, "the test needs grains with a reach beyond half the skin: {}", far.len());
+        assert!(reach.iter().all(|&r| r >= half), "no grain may have less than half the skin");
+        let (mut pairs_tested, mut floor_tested) = (0, 0);
+        for &i in &far {
+            let nearest = (0..p.len())
+                .filter(|&j| j != i && !listed.contains(&[i.min(j) as u32, i.max(j) as u32]))
+                .min_by(|&a, &b| {
+                    let gap = |j: usize| (p.position[j] - p.position[i]).norm() - p.radius[i] - p.radius[j];
+                    gap(a).total_cmp(&gap(b))
+                })
+                .unwrap();
+            let j = nearest;
+            let u = (p.position[j] - p.position[i]).normalize();
+            let xi = p.position[i] + u * reach[i].sqrt();
+            let xj = p.position[j] - u * reach[j].sqrt();
+            assert!((xj - xi).norm() >= p.radius[i] + p.radius[j], "grains {i} and {j} touch unlisted");
+            pairs_tested += 1;
+            if !nl.wall_pairs.contains(&[i as u32, 0]) {
+                let z = p.position[i].z - reach[i].sqrt();
+                assert!(z - p.radius[i] >= -7.5e-3, "grain {i} reaches the floor unlisted");
+                floor_tested += 1;
+            }
+        }
+        assert!(pairs_tested > 10 && floor_tested > 10);
+
+        // A fast grain 2 mm above a floor, far from the only other grain: the floor bounds its
+        // reach, to half the gap.
+        let mut p = Particles::new(false);
+        p.push_sphere(Vec3::new(0.0, 0.0, 7e-3), Vec3::new(0.0, 0.0, -3.0), Vec3::zeros(), 5e-3, 8000.0).unwrap();
+        p.push_sphere(Vec3::new(0.03, 0.0, 7e-3), Vec3::zeros(), Vec3::zeros(), 5e-3, 8000.0).unwrap();
+        let floor = Wall::new("floor", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() });
+        let mut nl = NeighbourList::new(skin);
+        nl.rebuild(&p, &[floor]);
+        assert!(nl.wall_pairs.is_empty() && nl.pairs.is_empty());
+        let reach = nl.reach()[0].sqrt();
+        assert!(reach > 0.9e-3 && reach < 2e-3, "reach {reach:e} m for a floor gap of 2 mm");
+    }
+
     #[test]
     fn forgetting_a_grain_resets_its_slots_only() {
         // A row of four touching grains over a floor: pairs 0-1, 1-2, 2-3, each on the floor.

@@ -521,6 +521,7 @@ impl<L: ContactLaw> World<L> {
             + b(&n.wall_start)
             + b(&n.slabs)
             + n.reference_len() * std::mem::size_of::<Vec3>()
+            + std::mem::size_of_val(n.reach())
             + b(&self.pair_out)
             + b(&self.wall_out)
             + b(&self.views)

@@ -339,3 +339,35 @@ fn shipped_scenes_are_valid() {
     }
     assert!(count >= 14, "expected the thesis cases, found {count} scenes");
 }
+
+/// A checkpoint of format version 3 (the run alone, before the neighbour list's per-grain reach
+/// was saved) still reads, with half the skin for every grain until the next rebuild; version 4
+/// carries the reach; a later version is an error naming the versions read.
+#[test]
+fn version_3_checkpoints_still_read() {
+    let mut run = thesis_run(small_scene());
+    for _ in 0..2_000 {
+        run.step().unwrap();
+    }
+    assert!(!run.world.neighbours.reach().is_empty(), "a build sets the reach");
+    let header = |version: u32, payload: &[u8]| {
+        let mut bytes = b"SABLIER\0".to_vec();
+        bytes.extend_from_slice(&version.to_le_bytes());
+        bytes.push(0);
+        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&crc32fast::hash(payload).to_le_bytes());
+        bytes.extend_from_slice(payload);
+        bytes
+    };
+    let v3 = header(3, &bincode::serialize(&run).unwrap());
+    let AnyRun::Thesis(old) = checkpoint::from_bytes(&v3, "v3").unwrap() else { panic!("thesis") };
+    assert!(old.world.neighbours.reach().is_empty());
+    assert_eq!(old.world.particles.position, run.world.particles.position);
+    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v4").unwrap() else {
+        panic!("thesis")
+    };
+    assert_eq!(new.world.neighbours.reach(), run.world.neighbours.reach());
+    let v5 = header(5, &bincode::serialize(&run).unwrap());
+    let Err(e) = checkpoint::from_bytes(&v5, "v5") else { panic!("a version 5 file must be refused") };
+    assert!(e.to_string().contains("versions 3 to 4"), "{e}");
+}

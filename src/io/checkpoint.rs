@@ -6,6 +6,11 @@
 //! | payload length u64 | CRC-32 of the payload u32 | payload
 //! ```
 //!
+//! The payload of version 4 is the run followed by the neighbour list's per-grain reach
+//! ([`crate::neighbour::NeighbourList::reach`]), which decides when the next rebuild comes and so
+//! must be restored for the same bits; version 3 (the run alone) is still read, with the reach of
+//! half the skin for every grain until the first rebuild.
+//!
 //! A truncated or corrupt file is an [`Error::Checkpoint`] naming what is wrong, never a panic.
 //! Restoring gives the same bits as running on: a run of 2N steps and a run of N steps, checkpoint,
 //! restore and N steps end identical (tested).
@@ -16,7 +21,9 @@ use crate::run::Run;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
+/// The oldest format version this sablier reads.
+const OLDEST: u32 = 3;
 const HEADER: usize = 8 + 4 + 1 + 8 + 4;
 
 /// A restored run, with its law.
@@ -41,7 +48,7 @@ impl LawTag for LiggghtsHertzHistory {
 
 /// The checkpoint bytes of a run.
 pub fn to_bytes<L: ContactLaw + LawTag>(run: &Run<L>) -> Vec<u8> {
-    let payload = bincode::serialize(run).expect("a run always serialises");
+    let payload = bincode::serialize(&(run, run.world.neighbours.reach())).expect("a run always serialises");
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -59,8 +66,8 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
         return Err(bad("not a sablier checkpoint (bad magic or shorter than its header)".into()));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if version != VERSION {
-        return Err(bad(format!("format version {version}, this sablier reads version {VERSION}")));
+    if !(OLDEST..=VERSION).contains(&version) {
+        return Err(bad(format!("format version {version}, this sablier reads versions {OLDEST} to {VERSION}")));
     }
     let tag = bytes[12];
     let len = u64::from_le_bytes(bytes[13..21].try_into().expect("8 bytes")) as usize;
@@ -74,20 +81,24 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
     }
     let decode = |e: bincode::Error| bad(format!("cannot decode the run ({e})"));
     Ok(match tag {
-        0 => {
-            let mut r: Run<ThesisContact> = bincode::deserialize(payload).map_err(decode)?;
-            r.world.restore_scratch();
-            r.world.keep_pair_forces = r.scene.output.grain_contacts;
-            AnyRun::Thesis(Box::new(r))
-        }
-        1 => {
-            let mut r: Run<LiggghtsHertzHistory> = bincode::deserialize(payload).map_err(decode)?;
-            r.world.restore_scratch();
-            r.world.keep_pair_forces = r.scene.output.grain_contacts;
-            AnyRun::Liggghts(Box::new(r))
-        }
+        0 => AnyRun::Thesis(Box::new(restore(payload, version).map_err(decode)?)),
+        1 => AnyRun::Liggghts(Box::new(restore(payload, version).map_err(decode)?)),
         t => return Err(bad(format!("unknown contact law tag {t}"))),
     })
+}
+
+/// The run of a payload of format `version`, its scratch restored.
+fn restore<L: ContactLaw>(payload: &[u8], version: u32) -> Result<Run<L>, bincode::Error> {
+    let mut r: Run<L> = if version >= 4 {
+        let (mut r, reach): (Run<L>, Vec<f64>) = bincode::deserialize(payload)?;
+        r.world.neighbours.set_reach(reach);
+        r
+    } else {
+        bincode::deserialize(payload)?
+    };
+    r.world.restore_scratch();
+    r.world.keep_pair_forces = r.scene.output.grain_contacts;
+    Ok(r)
 }
 
 /// Write a checkpoint file atomically.
