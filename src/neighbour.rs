@@ -56,7 +56,8 @@ pub struct NeighbourList {
     /// Per grain, the squared distance (m²) it may move from its reference position before the
     /// list can miss a contact of it: `(s_k/2)²` for most grains, more for a fast grain that is
     /// far from every grain and wall not in its lists (`grain_reach`). Empty: `(s_k/2)²` for
-    /// every grain (after a checkpoint is read, for one). Not serialised.
+    /// every grain (after a format-3 checkpoint is read, for one). Outside the serde form: a
+    /// checkpoint writes it after the run ([`crate::io::checkpoint`], format 4).
     #[serde(skip)]
     reach: Vec<f64>,
     /// Number of builds so far.
@@ -151,8 +152,9 @@ impl NeighbourList {
         self.reach = reach;
     }
 
-    /// True when the list must be rebuilt: some grain moved more than half the skin since the
-    /// last build, the grain count changed, or the list was marked stale.
+    /// True when the list must be rebuilt: some grain moved further than its reach (half the skin,
+    /// or more: [`Self::reach`]) since the last build, the grain count changed, or the list was
+    /// marked stale.
     pub fn needs_rebuild(&self, particles: &Particles) -> bool {
         if !self.tracks(particles.len()) {
             return true;
@@ -423,7 +425,7 @@ impl NeighbourList {
         self.slabs.clear();
         self.ensure_slabs(n);
         self.reference = particles.position.clone();
-        self.reach = grain_reach(particles, walls, grid.as_ref(), &self.group, self.skin, self.all_wall_candidates);
+        self.reach = grain_reach(particles, &shapes, grid.as_ref(), &self.group, self.skin, self.all_wall_candidates);
         self.builds += 1;
         self.stale = false;
     }
@@ -582,7 +584,7 @@ impl Grid {
 /// further than half the skin before a rebuild.
 fn grain_reach(
     particles: &Particles,
-    walls: &[Wall],
+    shapes: &[Option<PreparedShape>],
     grid: Option<&Grid>,
     group: &[u32],
     skin: f64,
@@ -594,7 +596,6 @@ fn grain_reach(
     let Some(grid) = grid else { return reach };
     let v2_max = particles.velocity.iter().map(|v| v.norm_squared()).fold(0.0, f64::max);
     let fast: Vec<usize> = (0..n).filter(|&i| particles.velocity[i].norm_squared() > 0.25 * v2_max).collect();
-    let shapes: Vec<Option<PreparedShape>> = PreparedShape::of(walls).collect();
     let margins: Vec<f64> = fast
         .par_iter()
         .with_min_len(64)

@@ -927,8 +927,9 @@ impl<L: ContactLaw> Ctx<'_, L> {
     /// The own contacts of grains `a..b`: their pair slots (those where the grain is `i`) in slot
     /// order, those whose grains touch four at a time in lanes across grain boundaries (a last
     /// group of 1-3 padded with copies of its last slot), those whose grains are apart reset
-    /// without the kernel, each grain's wall slots after its pair slots. Hands every pair result to `sink.pair` and every grain's sum, started from zero and
-    /// added in slot order, to `sink.done`. Each lane performs the operations of the one-slot
+    /// without the kernel, each grain's wall slots after its pair slots. Hands every pair result
+    /// to `sink.pair` and every grain's sum, started from zero and added in slot order, to
+    /// `sink.done`. Each lane performs the operations of the one-slot
     /// kernel, so how the slots fall into groups does not change any bit. The history and
     /// wall-output slices start at slots `p0` and `w0`.
     #[allow(clippy::too_many_arguments)]
