@@ -52,14 +52,14 @@ pub struct NeighbourList {
     #[serde(skip)]
     pub slabs: Vec<u32>,
     /// Positions at the last build (m).
-    reference: Vec<Vec3>,
+    pub(crate) reference: Vec<Vec3>,
     /// Per grain, the squared distance (m²) it may move from its reference position before the
     /// list can miss a contact of it: `(s_k/2)²` for most grains, more for a fast grain that is
     /// far from every grain and wall not in its lists (`grain_reach`). Empty: `(s_k/2)²` for
     /// every grain (after a format-3 checkpoint is read, for one). Outside the serde form: a
     /// checkpoint writes it after the run ([`crate::io::checkpoint`], format 4).
     #[serde(skip)]
-    reach: Vec<f64>,
+    pub(crate) reach: Vec<f64>,
     /// Number of builds so far.
     pub builds: u64,
     /// Set when something outside the grains changed (a wall switched): forces a rebuild.
@@ -79,6 +79,36 @@ pub struct NeighbourList {
     /// pair (the members of one clump, whose group is the clump's id). Removal and reordering
     /// keep it aligned with the grains.
     pub group: Vec<u32>,
+}
+
+/// The rebuild check of a list ([`NeighbourList::moved`]) borrowed apart from its slots, so that
+/// a force evaluation can check the grains of a slab while it writes the slots' history.
+#[derive(Clone, Copy)]
+pub(crate) struct Tracker<'a> {
+    /// [`NeighbourList::reference`].
+    pub(crate) reference: &'a [Vec3],
+    /// [`NeighbourList::reach`].
+    pub(crate) reach: &'a [f64],
+    /// [`NeighbourList::skin`] (m).
+    pub(crate) skin: f64,
+}
+
+impl Tracker<'_> {
+    /// [`NeighbourList::moved`].
+    pub(crate) fn moved(&self, start: usize, positions: &[Vec3]) -> bool {
+        let reference = &self.reference[start..start + positions.len()];
+        if self.reach.len() == self.reference.len() {
+            let reach = &self.reach[start..start + positions.len()];
+            positions
+                .iter()
+                .zip(reference)
+                .zip(reach)
+                .fold(false, |moved, ((p, r), &reach)| moved | ((p - r).norm_squared() > reach))
+        } else {
+            let half2 = 0.25 * self.skin * self.skin;
+            positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
+        }
+    }
 }
 
 /// Smallest slab of the force evaluation (grains): large enough that a slab holds several cell
@@ -174,18 +204,12 @@ impl NeighbourList {
     /// further than its reach since the last build (half the skin, or more for a fast grain far
     /// from the grains and walls not in its lists: see [`Self::reach`]). Needs [`Self::tracks`].
     pub fn moved(&self, start: usize, positions: &[Vec3]) -> bool {
-        let reference = &self.reference[start..start + positions.len()];
-        if self.reach.len() == self.reference.len() {
-            let reach = &self.reach[start..start + positions.len()];
-            positions
-                .iter()
-                .zip(reference)
-                .zip(reach)
-                .fold(false, |moved, ((p, r), &reach)| moved | ((p - r).norm_squared() > reach))
-        } else {
-            let half2 = 0.25 * self.skin * self.skin;
-            positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
-        }
+        self.tracker().moved(start, positions)
+    }
+
+    /// The rebuild check apart from the slots.
+    pub(crate) fn tracker(&self) -> Tracker<'_> {
+        Tracker { reference: &self.reference, reach: &self.reach, skin: self.skin }
     }
 
     /// Derive [`Self::pair_start`] for `n` grains from the sorted pairs, unless it is there already

@@ -9,13 +9,16 @@
 //! 5. integrator second half (Gear corrector, eq. 4.2; or Verlet kick);
 //! 6. a finiteness check that names the grain if the state diverged.
 //!
+//! Within [`World::run_steps`], steps 1-2 of the next step are done on each slab's grains right
+//! after their step 5, while they are in cache.
+//!
 //! The world is generic over the contact law `L`, so the law is inlined in the contact loop.
 
 use crate::clump::Clumps;
 use crate::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3, Wide};
 use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_kinematics};
 use crate::integrate::{Integrator, gear5, verlet};
-use crate::neighbour::NeighbourList;
+use crate::neighbour::{NeighbourList, Tracker};
 use crate::walls::{PreparedShape, Wall};
 use crate::{Error, Particles, ParticlesChunk, Vec3, sched};
 use rayon::prelude::*;
@@ -237,10 +240,16 @@ impl<L: ContactLaw> World<L> {
     /// Advance by `steps` steps. The loop runs inside the thread pool: the parallel loops of a step
     /// too small to split then run inline on that worker instead of waking one for each (for a few
     /// grains, 0.5 µs a step instead of 50 µs); the results are the same bits either way.
+    ///
+    /// Between two steps of the call, the first half of the next step is done on each slab's
+    /// grains by the step before, as soon as its second half is: the
+    /// grains are then in cache, and a pass over the whole state is saved. Per-grain work in the
+    /// same order, so the bits of as many calls to [`World::step`].
     pub fn run_steps(&mut self, steps: u64) -> Result<(), Error> {
         rayon::scope(|_| {
-            for _ in 0..steps {
-                self.step()?;
+            let mut ahead = None;
+            for s in 0..steps {
+                ahead = self.advance(ahead, s + 1 < steps)?;
             }
             Ok(())
         })
@@ -248,6 +257,13 @@ impl<L: ContactLaw> World<L> {
 
     /// One time step.
     pub fn step(&mut self) -> Result<(), Error> {
+        self.advance(None, false).map(|_| ())
+    }
+
+    /// One time step whose first pass was done by the step before when `pre` (what it found),
+    /// doing the first pass of the next step too when `ahead` (and then saying what it found):
+    /// see [`World::fused_step`]. Clumps step one step at a time.
+    fn advance(&mut self, pre: Option<Finished>, ahead: bool) -> Result<Option<Finished>, Error> {
         if !self.initialised {
             self.compute_forces();
             if let Integrator::Gear5(_) = self.integrator {
@@ -264,10 +280,14 @@ impl<L: ContactLaw> World<L> {
         match (self.integrator, self.clumps.is_some()) {
             (Integrator::Gear5(c), false) => {
                 let m = c.multipliers(dt);
-                self.fused_step(|g| gear5::predict_chunk(g, dt), |g| gear5::correct_chunk(g, &m, gravity))
+                let first: &Half<'_> = &|g| gear5::predict_chunk(g, dt);
+                let second: &Half<'_> = &|g| gear5::correct_chunk(g, &m, gravity);
+                self.fused_step(first, second, pre, ahead)
             }
             (Integrator::VelocityVerlet, false) => {
-                self.fused_step(|g| verlet::first_half_chunk(g, dt), |g| verlet::second_half_chunk(g, gravity, dt))
+                let first: &Half<'_> = &|g| verlet::first_half_chunk(g, dt);
+                let second: &Half<'_> = &|g| verlet::second_half_chunk(g, gravity, dt);
+                self.fused_step(first, second, pre, ahead)
             }
             // Clumps: the contacts are between members, placed from the bodies after the first half.
             (Integrator::Gear5(c), true) => {
@@ -275,14 +295,14 @@ impl<L: ContactLaw> World<L> {
                 self.check_positions()?;
                 self.compute_forces();
                 gear5::correct(&mut self.particles, &c, gravity, dt);
-                self.end_step()
+                self.end_step().map(|_| None)
             }
             (Integrator::VelocityVerlet, true) => {
                 verlet::first_half(&mut self.particles, dt);
                 self.check_positions()?;
                 self.compute_forces();
                 verlet::second_half(&mut self.particles, gravity, dt);
-                self.end_step()
+                self.end_step().map(|_| None)
             }
         }
     }
@@ -295,37 +315,39 @@ impl<L: ContactLaw> World<L> {
     /// on each slab's grains as soon as their forces are complete, the `second` half with the
     /// divergence check of the state ([`contact_forces`]). Per-grain work only, so the same bits as
     /// one pass each.
+    ///
+    /// With `pre`, pass (1) was done by the step before, at the end of its pass (2), and `pre` is
+    /// what it found; with `ahead`, each slab's grains go on to pass (1) of the next step right
+    /// after their second half (in cache: the next step then starts at its pass (2)), and what it
+    /// found is returned.
     fn fused_step(
         &mut self,
-        first: impl Fn(&mut ParticlesChunk) + Sync,
-        second: impl Fn(&mut ParticlesChunk) + Sync,
-    ) -> Result<(), Error> {
+        first: &Half<'_>,
+        second: &Half<'_>,
+        pre: Option<Finished>,
+        ahead: bool,
+    ) -> Result<Option<Finished>, Error> {
         let n = self.particles.len();
-        self.views.resize(n, GrainView::default());
-        let nl = &self.neighbours;
-        let tracks = nl.tracks(n);
-        let mut bounds = Vec::new();
-        sched::even(n.div_ceil(CHUNK), rayon::current_num_threads(), &mut bounds);
-        let views = ViewChunks(self.views.as_mut_ptr(), n);
-        let source = self.particles.chunk_source(CHUNK);
-        let (placed, moved) = sched::affine(
-            &bounds,
-            || (true, false),
-            |acc, k| {
-                // SAFETY: each chunk index is handed out once.
-                let mut g = unsafe { source.chunk(k) };
-                let views = unsafe { views.chunk(g.start, g.len()) };
-                first(&mut g);
-                let moved = !tracks || nl.moved(g.start, g.position);
-                fill_views(&g, views);
-                g.force.fill(Vec3::zeros());
-                g.torque.fill(Vec3::zeros());
-                acc.0 &= finite(g.position);
-                acc.1 |= moved;
-            },
-        )
-        .into_iter()
-        .fold((true, false), |a, b| (a.0 && b.0, a.1 || b.1));
+        let Finished { placed, moved, .. } = match pre {
+            Some(found) => found,
+            None => {
+                self.views.resize(n, GrainView::default());
+                let nl = &self.neighbours;
+                let tracks = nl.tracks(n);
+                let mut bounds = Vec::new();
+                sched::even(n.div_ceil(CHUNK), rayon::current_num_threads(), &mut bounds);
+                let views = ViewChunks(self.views.as_mut_ptr(), n);
+                let source = self.particles.chunk_source(CHUNK);
+                sched::affine(&bounds, Finished::new, |acc, k| {
+                    // SAFETY: each chunk index is handed out once.
+                    let mut g = unsafe { source.chunk(k) };
+                    let views = unsafe { views.chunk(g.start, g.len()) };
+                    first_pass(first, &mut g, views, tracks.then_some(nl.tracker()), acc);
+                })
+                .into_iter()
+                .fold(Finished::new(), Finished::and)
+            }
+        };
         if !placed {
             self.check_positions()?;
         }
@@ -335,7 +357,7 @@ impl<L: ContactLaw> World<L> {
             views: &mut self.views,
             shapes: &mut self.shapes,
         };
-        let sound = contact_forces(
+        let found = contact_forces(
             &self.law,
             &self.wall_law,
             self.dt,
@@ -344,14 +366,14 @@ impl<L: ContactLaw> World<L> {
             &mut self.neighbours,
             &mut scratch,
             Prepared { sort: self.sort_grains, keep_pair_forces: self.keep_pair_forces, moved: Some(moved) },
-            Some(&|g: &mut ParticlesChunk| {
-                second(g);
-                finite(g.position) && finite(g.velocity) && finite(g.omega)
-            }),
+            Some(Finish { second, next: ahead.then_some(first) }),
         );
         self.step_count += 1;
         self.time = self.step_count as f64 * self.dt;
-        if sound { Ok(()) } else { self.check_finite() }
+        if !found.sound {
+            self.check_finite()?;
+        }
+        Ok(ahead.then_some(found))
     }
 
     /// Count the step done and check the state.
@@ -634,8 +656,9 @@ const CHUNK: usize = 512;
 /// first-level cache.
 const SWEEP_BLOCK: usize = 64;
 
-/// Fill the contact views of the grains of chunk `g`.
-/// The contact views, to cut the chunks of a per-grain pass from.
+/// The contact views, to cut the chunks of a per-grain pass from, or to read one by one while
+/// other grains' views are being written.
+#[derive(Clone, Copy)]
 struct ViewChunks(*mut GrainView, usize);
 
 // SAFETY: `chunk` hands out ranges the caller keeps disjoint, of a buffer borrowed for the pass.
@@ -652,11 +675,73 @@ impl ViewChunks {
         assert!(start + len <= self.1);
         unsafe { std::slice::from_raw_parts_mut(self.0.add(start), len) }
     }
+
+    /// View `i`.
+    ///
+    /// # Safety
+    /// Nothing writes view `i` while the reference lives (views of other grains may be written).
+    #[inline(always)]
+    unsafe fn at(&self, i: usize) -> &GrainView {
+        assert!(i < self.1);
+        unsafe { &*self.0.add(i) }
+    }
 }
 
+/// Fill the contact views of the grains of chunk `g`.
 fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
     for (i, view) in views.iter_mut().enumerate() {
         *view = GrainView { x: g.position[i], r: g.radius[i], v: g.velocity[i], m: g.mass[i], w: g.omega[i], pad: 0.0 };
+    }
+}
+
+/// Pass (1) of a step on the grains of chunk `g` ([`World::fused_step`]): the integrator's
+/// `first` half, the neighbour-list check (against `tracker`; none: the list is stale, a rebuild
+/// is due), the contact views (`views`, the chunk's), the force and torque sums zeroed, the
+/// positions checked for finiteness; what it finds folded into `found`.
+fn first_pass(
+    first: &Half<'_>,
+    g: &mut ParticlesChunk,
+    views: &mut [GrainView],
+    tracker: Option<Tracker>,
+    found: &mut Finished,
+) {
+    first(g);
+    found.moved |= tracker.is_none_or(|t| t.moved(g.start, g.position));
+    fill_views(g, views);
+    g.force.fill(Vec3::zeros());
+    g.torque.fill(Vec3::zeros());
+    found.placed &= finite(g.position);
+}
+
+/// A half of the integrator's step on a chunk of grains.
+type Half<'a> = dyn Fn(&mut ParticlesChunk) + Sync + 'a;
+
+/// What the finishing of the grains does once their forces are complete ([`contact_forces`]).
+struct Finish<'f> {
+    /// The integrator's second half; the state is then checked for finiteness.
+    second: &'f (dyn Fn(&mut ParticlesChunk) + Sync),
+    /// Pass (1) of the next step with this first half ([`first_pass`]), if it is to follow.
+    next: Option<&'f (dyn Fn(&mut ParticlesChunk) + Sync)>,
+}
+
+/// What the passes over the grains found, folded over chunks or slabs.
+#[derive(Clone, Copy, Debug)]
+struct Finished {
+    /// The state after a second half is finite.
+    sound: bool,
+    /// The positions after a first half are finite.
+    placed: bool,
+    /// Some grain moved beyond its reach since the last build (or the list is stale).
+    moved: bool,
+}
+
+impl Finished {
+    fn new() -> Self {
+        Self { sound: true, placed: true, moved: false }
+    }
+
+    fn and(self, o: Self) -> Self {
+        Self { sound: self.sound && o.sound, placed: self.placed && o.placed, moved: self.moved || o.moved }
     }
 }
 
@@ -800,7 +885,9 @@ struct Ctx<'a, L> {
     law: &'a L,
     wall_law: &'a L,
     dt: f64,
-    views: &'a [GrainView],
+    /// Read-only during the sweeps; a slab's views are rewritten by its finishing, which runs when
+    /// no sweep reads them any more ([`contact_forces`]).
+    views: ViewChunks,
     walls: &'a [Option<PreparedShape>],
     pairs: &'a [[u32; 2]],
     pair_start: &'a [u32],
@@ -913,10 +1000,14 @@ trait Sink {
 }
 
 /// The views of the grains `idx` in lanes (three rows each, transposed).
+///
+/// # Safety
+/// Nothing writes these views meanwhile.
 #[inline(always)]
-fn gather<W: Wide>(views: &[GrainView], idx: [usize; 4]) -> LaneInput<W> {
+unsafe fn gather<W: Wide>(views: &ViewChunks, idx: [usize; 4]) -> LaneInput<W> {
     // Written out, not with `array::map`: the hot loop outgrows the inliner's budget otherwise.
-    let rows = [views[idx[0]].rows(), views[idx[1]].rows(), views[idx[2]].rows(), views[idx[3]].rows()];
+    let v = |k: usize| unsafe { views.at(idx[k]).rows() };
+    let rows = [v(0), v(1), v(2), v(3)];
     let [xx, xy, xz, r] = W::transpose([&rows[0][0], &rows[1][0], &rows[2][0], &rows[3][0]]);
     let [vx, vy, vz, m] = W::transpose([&rows[0][1], &rows[1][1], &rows[2][1], &rows[3][1]]);
     let [wx, wy, wz, _] = W::transpose([&rows[0][2], &rows[1][2], &rows[2][2], &rows[3][2]]);
@@ -956,7 +1047,8 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
                     let wall = &self.walls[self.wall_pairs[slot][1] as usize];
                     let h = if L::HAS_HISTORY { &mut wall_history[slot - w0] } else { &mut none };
-                    let o = wall_contact(self.wall_law, &self.views[g], wall, h, self.dt);
+                    // SAFETY: a slab's sweep reads views no finishing writes meanwhile (`contact_forces`).
+                    let o = wall_contact(self.wall_law, unsafe { self.views.at(g) }, wall, h, self.dt);
                     f += o.force;
                     t += o.torque_i;
                     wall_out[slot - w0] = o;
@@ -982,7 +1074,8 @@ impl<L: ContactLaw> Ctx<'_, L> {
             let mut n_apart = 0;
             for s in slot..stop {
                 let [i, j] = self.pairs[s];
-                let t = touching(&self.views[i as usize], &self.views[j as usize]);
+                // SAFETY: as for the wall slots.
+                let t = unsafe { touching(self.views.at(i as usize), self.views.at(j as usize)) };
                 touch[queued] = s;
                 apart[n_apart] = s;
                 queued += t as usize;
@@ -1004,8 +1097,8 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
                 let is = [p[0][0] as usize, p[1][0] as usize, p[2][0] as usize, p[3][0] as usize];
                 let js = [p[0][1] as usize, p[1][1] as usize, p[2][1] as usize, p[3][1] as usize];
-                let ai = gather::<W>(self.views, is);
-                let bj = gather::<W>(self.views, js);
+                // SAFETY: as for the wall slots.
+                let (ai, bj) = unsafe { (gather::<W>(&self.views, is), gather::<W>(&self.views, js)) };
                 let mut h = LaneHistory::<W>::new();
                 if L::HAS_HISTORY {
                     let o = [
@@ -1117,8 +1210,10 @@ impl Shared {
 ///
 /// With `finish`, slab `k`'s grains are handed to it once their forces are complete (slabs `k - 1`
 /// and `k` done: no other slab adds into them), on whichever thread is free, without waiting for
-/// the other slabs; it returns false for a state that is no longer finite, and so does this
-/// function then.
+/// the other slabs: the second half of the integrator, the finiteness check of the state, and with
+/// `finish.next` pass (1) of the next step ([`first_pass`]), which rewrites their views (no slab
+/// reads them any more: the pairs of slab `k − 1` and `k` are the only ones that reach slab `k`'s
+/// grains). Returns what the finishing found (all sound, placed and unmoved without it).
 #[allow(clippy::too_many_arguments)]
 fn contact_forces<L: ContactLaw>(
     law: &L,
@@ -1129,8 +1224,8 @@ fn contact_forces<L: ContactLaw>(
     nl: &mut NeighbourList,
     scratch: &mut Scratch,
     how: Prepared,
-    finish: Option<&(dyn Fn(&mut ParticlesChunk) -> bool + Sync)>,
-) -> bool {
+    finish: Option<Finish>,
+) -> Finished {
     let rebuild = how.moved.unwrap_or_else(|| nl.needs_rebuild(p));
     if rebuild {
         if how.sort {
@@ -1155,8 +1250,22 @@ fn contact_forces<L: ContactLaw>(
             g.torque.fill(Vec3::zeros());
         });
     }
-    let views = &**views;
-    let NeighbourList { pairs, pair_history, wall_pairs, wall_history, pair_start, wall_start, slabs, .. } = &mut *nl;
+    let tracks = nl.tracks(n);
+    let views = ViewChunks(views.as_mut_ptr(), views.len());
+    let NeighbourList {
+        pairs,
+        pair_history,
+        wall_pairs,
+        wall_history,
+        pair_start,
+        wall_start,
+        slabs,
+        reference,
+        reach,
+        skin,
+        ..
+    } = &mut *nl;
+    let tracker = tracks.then_some(Tracker { reference, reach, skin: *skin });
     let Particles { force, torque, .. } = &mut *p;
     let ctx = Ctx { law, wall_law, dt, views, walls: shapes, pairs, pair_start, wall_pairs, wall_start };
     let keep_pair_forces = how.keep_pair_forces;
@@ -1196,11 +1305,19 @@ fn contact_forces<L: ContactLaw>(
     sched::balanced((0..m).map(work), rayon::current_num_threads(), &mut bounds);
     let source = p.chunk_source(CHUNK);
     let finish_slab = finish.map(|f| {
-        move |sound: &mut bool, k: usize| {
+        move |found: &mut Finished, k: usize| {
             // SAFETY: the scheduler runs F_k once, after the only slabs that write these grains'
             // forces (k - 1 and k), and no slab reads the grain arrays (they read the views).
             let mut g = unsafe { source.range(slabs[k] as usize, slabs[k + 1] as usize) };
-            *sound &= f(&mut g);
+            (f.second)(&mut g);
+            let sound = finite(g.position) && finite(g.velocity) && finite(g.omega);
+            found.sound &= sound;
+            // A slab whose state diverged stays as the step left it, for the error to show.
+            if let (Some(first), true) = (f.next, sound) {
+                // SAFETY: the only sweeps that read these views (k - 1 and k) are done.
+                let views = unsafe { views.chunk(g.start, g.len()) };
+                first_pass(first, &mut g, views, tracker, found);
+            }
         }
     });
     sched::slabs(
@@ -1214,11 +1331,11 @@ fn contact_forces<L: ContactLaw>(
             let s = unsafe { shared.slab(&ctx, a, b, e) };
             slab(&ctx, a, b, keep_pair_forces, s);
         },
-        finish_slab.as_ref().map(|f| f as &(dyn Fn(&mut bool, usize) + Sync)),
-        || true,
+        finish_slab.as_ref().map(|f| f as &(dyn Fn(&mut Finished, usize) + Sync)),
+        Finished::new,
     )
     .into_iter()
-    .all(|s| s)
+    .fold(Finished::new(), Finished::and)
 }
 
 #[cfg(test)]

@@ -85,3 +85,63 @@ fn several_slabs_give_the_same_bits_on_one_two_and_three_threads() {
     assert!(one == run(2).0, "2 threads differ from 1");
     assert!(one == run(3).0, "3 threads differ from 1");
 }
+
+/// `run_steps` does the first half of each next step on a slab's grains right after their second
+/// half; as many calls to `step` do every first half in a pass of its own. The same per-grain
+/// operations in the same order, so the same bits: checked on the packed box with a thin skin
+/// (neighbour rebuilds with re-sorting inside the run, about ten slabs), for both integrators and
+/// both laws, on 1 and 2 threads; and a run whose state stops being finite stops with the same
+/// error either way.
+#[test]
+fn run_steps_gives_the_bits_of_single_steps() {
+    use sablier::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
+    use sablier::integrate::Integrator;
+    use sablier::{Vec3, World};
+    fn world<L: ContactLaw>(law: L, integrator: Integrator) -> World<L> {
+        // 2 µs: within the stability limit of both laws on this packing (10 µs is not, for the
+        // thesis law). A skin of 20 µm: a rebuild every ~40 steps at these speeds.
+        let (p, walls) = sablier::testing::packed_box(3_000, 11);
+        let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -10.0), 2e-6, integrator, 2e-5).unwrap();
+        w.sort_grains = true;
+        w
+    }
+    fn bits<L: ContactLaw>(w: &World<L>) -> Vec<u64> {
+        let p = &w.particles;
+        p.position.iter().chain(&p.velocity).chain(&p.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    }
+    fn compare<L: ContactLaw>(law: L, integrator: Integrator, threads: usize) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let steps = 400;
+        let mut fused = world(law, integrator);
+        let mut single = world(law, integrator);
+        pool.install(|| {
+            fused.run_steps(steps).unwrap();
+            for _ in 0..steps {
+                single.step().unwrap();
+            }
+        });
+        let what = format!("{integrator:?}, {threads} threads");
+        assert!(fused.neighbours.builds >= 4, "{what}: the run must rebuild: {} builds", fused.neighbours.builds);
+        assert!(fused.neighbours.slabs.len() > 5, "{what}: several slabs needed");
+        assert!(fused.contact_count() > 1_000, "{what}: the run must exercise contacts: {}", fused.contact_count());
+        assert_eq!(fused.neighbours.builds, single.neighbours.builds, "{what}: builds");
+        assert!(bits(&fused) == bits(&single), "{what}: run_steps differs from single steps");
+        // A grain whose mass is made zero has a non-finite acceleration at the next second half
+        // (with `run_steps`, in a step that goes on to the next one's first half): the same error.
+        let (a, b) = pool.install(|| {
+            fused.particles.mass[1_500] = 0.0;
+            single.particles.mass[1_500] = 0.0;
+            let a = fused.run_steps(steps).expect_err("diverges").to_string();
+            let b = (0..steps).try_for_each(|_| single.step()).expect_err("diverges").to_string();
+            (a, b)
+        });
+        assert!(a.contains(&format!("step {}", steps + 1)), "{what}: {a}");
+        assert_eq!(a, b, "{what}: the error");
+    }
+    let liggghts = LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6);
+    for threads in [1, 2] {
+        compare(ThesisContact::THESIS, Integrator::default(), threads);
+        compare(ThesisContact::THESIS, Integrator::VelocityVerlet, threads);
+        compare(liggghts, Integrator::VelocityVerlet, threads);
+    }
+}
