@@ -1088,7 +1088,9 @@ fn drive<L: ContactLaw + LawTag>(
     // worker when they are too small to split, instead of waking a worker for each.
     let outcome = rayon::scope(|_| -> Result<Option<i32>, Error> {
         while !run.finished() {
-            let due = match run.step() {
+            // As far as the next bookkeeping, 200 steps at most between the checks for an
+            // interruption and the progress line below (under a second on 20,000 grains).
+            let due = match run.steps(200) {
                 Ok(d) => d,
                 Err(e) => {
                     bar.abandon();

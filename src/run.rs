@@ -232,11 +232,20 @@ impl<L: ContactLaw> Run<L> {
 
     /// One time step and the bookkeeping that follows it.
     pub fn step(&mut self) -> Result<Due, Error> {
+        self.steps(1)
+    }
+
+    /// Up to `max` time steps (at least one), as far as the next step with bookkeeping to do
+    /// (a measurement, a reinsertion, an output, the opening or the end), that one included, and
+    /// that bookkeeping: the same as as many calls to [`Run::step`] (the steps before it have none),
+    /// in one call to [`World::run_steps`](crate::World::run_steps), which saves a pass over the
+    /// grains per step.
+    pub fn steps(&mut self, max: u64) -> Result<Due, Error> {
         let mut due = Due::default();
         if self.finished() {
             return Ok(due);
         }
-        self.world.step()?;
+        self.world.run_steps(self.quiet_steps().min(max.max(1)))?;
         let s = self.world.step_count;
         let t = self.world.time;
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
@@ -283,6 +292,35 @@ impl<L: ContactLaw> Run<L> {
             self.snapshots.push(SnapshotEntry { index, step: s, time: t, phase: self.phase });
         }
         Ok(due)
+    }
+
+    /// How many steps from now to the next one whose bookkeeping may do something, that one
+    /// included (the steps before it do none: see [`Run::step`]).
+    fn quiet_steps(&self) -> u64 {
+        let s = self.world.step_count;
+        // The first step after `s` that is `from` plus a multiple of `every` (0: never).
+        let next = |every: u64, from: u64| match every {
+            0 => u64::MAX,
+            _ if s < from => from,
+            _ => from + ((s - from) / every + 1) * every,
+        };
+        let e = &self.every;
+        let mut at =
+            [e.energy, e.snapshot, e.vtk, e.checkpoint].into_iter().map(|k| next(k, 0)).min().unwrap_or(u64::MAX);
+        if self.phase == Phase::Discharging {
+            let open = self.open_step.expect("open step is set when discharging");
+            // The first step since the opening at which the discharge is over (as `step` decides).
+            let (dt, end) = (self.world.dt, self.scene.discharge.duration - 1e-12);
+            let mut last = (end / dt).ceil().max(0.0) as u64;
+            while last > 0 && (last - 1) as f64 * dt >= end {
+                last -= 1;
+            }
+            while (last as f64 * dt) < end {
+                last += 1;
+            }
+            at = at.min(next(e.observe, 0)).min(next(e.reinsert, open)).min(open + last.max(1));
+        }
+        at.saturating_sub(s).max(1)
     }
 
     /// Open the orifice: measure the packing, start counting.

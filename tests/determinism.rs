@@ -6,7 +6,10 @@
 use sablier::run::Run;
 use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, Shape};
 
-fn final_state(threads: usize, shape: Shape) -> Vec<u64> {
+/// The final positions, velocities and angular velocities, and what the run recorded (energy rows,
+/// outflow bins, grains reinserted, snapshot entries), of the small discharge below on `threads`,
+/// stepped `chunk` steps at most per call ([`Run::steps`]; 1: [`Run::step`]).
+fn final_state(threads: usize, shape: Shape, chunk: u64) -> (Vec<u64>, String) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         // 300 grains, random fill, opened at 4 ms, 80 ms of discharge with reinsertion every 10 ms.
@@ -19,25 +22,35 @@ fn final_state(threads: usize, shape: Shape) -> Vec<u64> {
                 settle_max_time: 0.004,
                 ..Fill::default()
             },
-            discharge: Discharge { duration: 0.08, reinsert_interval: 0.01, ..Discharge::default() },
-            output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
+            // Outflow bins of 0.2 ms, two observations each: a missed observation moves counts.
+            discharge: Discharge { duration: 0.08, reinsert_interval: 0.01, rate_bin: 2e-4, ..Discharge::default() },
+            output: Output {
+                snapshot_interval: 0.01,
+                vtk_interval: 0.0,
+                checkpoint_interval: 0.0,
+                energy_interval: 0.003,
+                ..Output::default()
+            },
             ..Scene::default()
         };
         let dt = scene.time_step().unwrap();
         let Law::Thesis(law) = scene.law() else { unreachable!() };
         let mut run = Run::new(scene, law, dt).unwrap();
         while !run.finished() {
-            run.step().unwrap();
+            if chunk == 1 { run.step() } else { run.steps(chunk) }.unwrap();
         }
         assert!(run.world.contact_count() > 0, "the test must exercise contacts");
         assert!(run.reinserted > 0, "the test must exercise the reinsertion");
         let p = &run.world.particles;
-        (0..p.len())
+        let bits = (0..p.len())
             .flat_map(|i| {
                 let (x, v, w) = (p.position[i], p.velocity[i], p.omega[i]);
                 [x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z].map(f64::to_bits)
             })
-            .collect()
+            .collect();
+        let outflow = run.outflow.as_ref().map(|o| (o.grains.clone(), o.mass.clone()));
+        let record = format!("{:?} {outflow:?} {} {:?}", run.energy, run.reinserted, run.snapshots);
+        (bits, record)
     })
 }
 
@@ -46,18 +59,30 @@ fn final_state(threads: usize, shape: Shape) -> Vec<u64> {
 /// members four).
 #[test]
 fn same_bits_on_one_and_two_threads() {
-    let one = final_state(1, Shape::Sphere);
-    assert_eq!(one, final_state(2, Shape::Sphere));
-    assert_eq!(one, final_state(3, Shape::Sphere));
+    let one = final_state(1, Shape::Sphere, 1);
+    assert_eq!(one, final_state(2, Shape::Sphere, 1));
+    assert_eq!(one, final_state(3, Shape::Sphere, 1));
 }
 
 /// The same for clumps: members placed from their bodies in parallel, member contacts, the sums
 /// into the bodies per body in member order.
 #[test]
 fn clumps_give_the_same_bits_on_one_and_two_threads() {
-    let one = final_state(1, Shape::Dimer);
-    assert_eq!(one, final_state(2, Shape::Dimer));
-    assert_eq!(one, final_state(3, Shape::Dimer));
+    let one = final_state(1, Shape::Dimer, 1);
+    assert_eq!(one, final_state(2, Shape::Dimer, 1));
+    assert_eq!(one, final_state(3, Shape::Dimer, 1));
+}
+
+/// A run stepped as far as its next bookkeeping per call (`Run::steps`, as `sablier run` does)
+/// measures, reinserts and records exactly what a run stepped one step per call does: the same
+/// bits and the same records, on 1 and 2 threads. Fails if a chunk skips over a step that has
+/// bookkeeping (an energy row, an outflow observation, a reinsertion, a snapshot, the opening, the
+/// end).
+#[test]
+fn runs_stepped_to_their_next_bookkeeping_match_single_steps() {
+    let one = final_state(1, Shape::Sphere, 1);
+    assert_eq!(one, final_state(1, Shape::Sphere, u64::MAX));
+    assert_eq!(one, final_state(2, Shape::Sphere, 7));
 }
 
 /// The force evaluation runs in slabs of at least 1,024 grains (even slabs in parallel, then odd
