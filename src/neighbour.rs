@@ -105,9 +105,14 @@ impl Tracker<'_> {
                 .zip(reach)
                 .fold(false, |moved, ((p, r), &reach)| moved | ((p - r).norm_squared() > reach))
         } else {
-            let half2 = 0.25 * self.skin * self.skin;
+            let half2 = self.half_skin2();
             positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
         }
+    }
+
+    /// The reach of every grain when [`NeighbourList::reach`] is empty: `(s_k/2)²` (m²).
+    pub(crate) fn half_skin2(&self) -> f64 {
+        0.25 * self.skin * self.skin
     }
 }
 
@@ -298,36 +303,26 @@ impl NeighbourList {
     /// that persist.
     pub fn rebuild(&mut self, particles: &Particles, walls: &[Wall]) {
         let carry = self.carry(particles.len());
-        self.build(particles, walls, carry, None);
+        self.build(particles, walls, carry, None, None);
     }
 
     /// Like [`Self::rebuild`], but first reorder the grains by cell (z-major order of the cells of
-    /// side 2 R_max + skin, ties by id), so that grains close in space are close in memory and the
-    /// contact loop reads the particle arrays almost sequentially. Ids, and with them the contact
-    /// history, follow the grains; the order is deterministic.
+    /// the pair search, side 2 R_max + skin or more; within a cell in their present order), so that
+    /// grains close in space are close in memory and the contact loop reads the particle arrays
+    /// almost sequentially. Ids, and with them the contact history, follow the grains; the order
+    /// is deterministic. The grid that gives the order is the one the pair search then runs on
+    /// (renumbered): no sort, and one binning per rebuild.
     pub fn rebuild_sorted(&mut self, particles: &mut Particles, walls: &[Wall]) {
-        let n = particles.len();
-        let mut order: Vec<usize> = (0..n).collect();
-        if n > 1 {
-            let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
-            let cell = 2.0 * r_max + self.skin;
-            let lo = particles.position.iter().fold(Vec3::repeat(f64::INFINITY), |a, p| a.inf(p));
-            let key = |p: &Vec3| {
-                let c = (p - lo) / cell;
-                ((c.z.max(0.0) as u64) << 42)
-                    | ((c.y.max(0.0) as u64 & 0x1f_ffff) << 21)
-                    | (c.x.max(0.0) as u64 & 0x1f_ffff)
-            };
-            // Ids are unique, so the keys are: the parallel unstable sort has one result.
-            let mut keyed: Vec<(u64, u32, u32)> = (0..n)
-                .into_par_iter()
-                .with_min_len(PAR_MIN)
-                .map(|i| (key(&particles.position[i]), particles.id[i], i as u32))
-                .collect();
-            keyed.par_sort_unstable();
-            order = keyed.par_iter().map(|k| k.2 as usize).collect();
+        let Some(grid) = Grid::new(particles, self.skin) else {
+            return self.rebuild(particles, walls);
+        };
+        let order: Vec<usize> = grid.members.iter().map(|&i| i as usize).collect();
+        let carry = self.carry(particles.len());
+        particles.permute(&order);
+        if !self.group.is_empty() {
+            self.group = order.iter().map(|&i| self.group[i]).collect();
         }
-        self.rebuild_reordered(particles, walls, &order);
+        self.build(particles, walls, carry, Some(&order), Some(grid.in_member_order()));
     }
 
     /// Remove the grains flagged in `remove` (one flag per grain) and rebuild, carrying the history
@@ -343,7 +338,7 @@ impl NeighbourList {
             });
         }
         let kept: Vec<usize> = (0..remove.len()).filter(|&i| !remove[i]).collect();
-        self.build(particles, walls, carry, Some(&kept));
+        self.build(particles, walls, carry, Some(&kept), None);
     }
 
     /// Reorder the grains (new grain k is old grain `order[k]`) and rebuild, carrying the history.
@@ -353,7 +348,7 @@ impl NeighbourList {
         if !self.group.is_empty() {
             self.group = order.iter().map(|&i| self.group[i]).collect();
         }
-        self.build(particles, walls, carry, Some(order));
+        self.build(particles, walls, carry, Some(order), None);
     }
 
     /// The current slots and their history, for the build that replaces them, `n` being the
@@ -378,11 +373,23 @@ impl NeighbourList {
     }
 
     /// Build the lists for the grains `particles`, whose grain `k` was grain `old_of[k]` of the
-    /// `carry` (the same index without `old_of`), carrying the history of the slots that persist.
-    fn build(&mut self, particles: &Particles, walls: &[Wall], carry: Option<Carry>, old_of: Option<&[usize]>) {
+    /// `carry` (the same index without `old_of`), carrying the history of the slots that persist;
+    /// the pair search on `grid` (the grid of these grains) or on a new one.
+    fn build(
+        &mut self,
+        particles: &Particles,
+        walls: &[Wall],
+        carry: Option<Carry>,
+        old_of: Option<&[usize]>,
+        grid: Option<Grid>,
+    ) {
         let n = particles.len();
         let old = |k: usize| old_of.map_or(k, |o| o[k]);
-        let grid = Grid::new(particles, self.skin);
+        debug_assert!(grid.as_ref().is_none_or(|g| {
+            let fresh = Grid::new(particles, self.skin).expect("a grid for as many grains");
+            g.start == fresh.start && g.members == fresh.members && g.cell == fresh.cell
+        }));
+        let grid = grid.or_else(|| Grid::new(particles, self.skin));
         self.pairs = grid.as_ref().map_or_else(Vec::new, |g| g.pairs(particles, self.skin));
         if !self.group.is_empty() {
             let group = &self.group;
@@ -524,6 +531,13 @@ impl Grid {
         Some(grid)
     }
 
+    /// The grid after the grains were put in the order of its members (grain `members[k]` moved to
+    /// index `k`): the same cells, each holding the same grains under their new indices.
+    fn in_member_order(mut self) -> Self {
+        self.members.iter_mut().enumerate().for_each(|(k, m)| *m = k as u32);
+        self
+    }
+
     /// The cell of a point of the box.
     fn cell_of(&self, p: &Vec3) -> [usize; 3] {
         let c = (p - self.lo) / self.cell;
@@ -552,8 +566,8 @@ impl Grid {
     /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted.
     fn pairs(&self, particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
         let n = particles.len();
-        // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] uses the same grid unless
-        // it had to be coarsened) are listed in increasing order.
+        // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] sorts by this grid) are
+        // listed in increasing order.
         let in_cell_order = self.members.windows(2).all(|w| w[0] < w[1]);
         // Per chunk of grains in parallel, each grain's partners in increasing order, then the
         // chunks concatenated in grain order: sorted pairs, the same on any number of threads.

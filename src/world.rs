@@ -641,6 +641,14 @@ fn all_finite(v: &[Vec3]) -> bool {
     v.par_chunks(4096).with_min_len(4).all(finite)
 }
 
+/// Non-zero when a component of `x` is infinite or NaN (all its exponent bits set): the test of
+/// [`finite`], to fold into a loop that does more.
+#[inline(always)]
+fn non_finite(x: &Vec3) -> u64 {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    [x.x, x.y, x.z].iter().fold(0, |bad, c| bad | ((c.to_bits() & EXPONENT == EXPONENT) as u64))
+}
+
 /// Whether every component of `v` is finite, in one thread, without an early exit.
 fn finite(v: &[Vec3]) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
@@ -706,11 +714,39 @@ fn first_pass(
     found: &mut Finished,
 ) {
     first(g);
-    found.moved |= tracker.is_none_or(|t| t.moved(g.start, g.position));
-    fill_views(g, views);
-    g.force.fill(Vec3::zeros());
-    g.torque.fill(Vec3::zeros());
-    found.placed &= finite(g.position);
+    // One loop for the rest (the chunk's arrays read once, not once per task), each task as its
+    // own pass would do it: the same results.
+    let n = g.len();
+    let (views, radius, mass) = (&mut views[..n], &g.radius[..n], &g.mass[..n]);
+    let (position, velocity, omega) = (&g.position[..n], &g.velocity[..n], &g.omega[..n]);
+    let (force, torque) = (&mut g.force[..n], &mut g.torque[..n]);
+    let mut bad = 0;
+    let mut each = |i: usize| {
+        let x = position[i];
+        bad |= non_finite(&x);
+        views[i] = GrainView { x, r: radius[i], v: velocity[i], m: mass[i], w: omega[i], pad: 0.0 };
+        force[i] = Vec3::zeros();
+        torque[i] = Vec3::zeros();
+        x
+    };
+    let moved = match tracker {
+        None => {
+            (0..n).for_each(|i| _ = each(i));
+            true
+        }
+        Some(t) => {
+            let reference = &t.reference[g.start..g.start + n];
+            if t.reach.len() == t.reference.len() {
+                let reach = &t.reach[g.start..g.start + n];
+                (0..n).fold(false, |moved, i| moved | ((each(i) - reference[i]).norm_squared() > reach[i]))
+            } else {
+                let half2 = t.half_skin2();
+                (0..n).fold(false, |moved, i| moved | ((each(i) - reference[i]).norm_squared() > half2))
+            }
+        }
+    };
+    found.moved |= moved;
+    found.placed &= bad == 0;
 }
 
 /// A half of the integrator's step on a chunk of grains.
