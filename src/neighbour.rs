@@ -96,23 +96,14 @@ pub(crate) struct Tracker<'a> {
 impl Tracker<'_> {
     /// [`NeighbourList::moved`].
     pub(crate) fn moved(&self, start: usize, positions: &[Vec3]) -> bool {
-        let reference = &self.reference[start..start + positions.len()];
-        if self.reach.len() == self.reference.len() {
-            let reach = &self.reach[start..start + positions.len()];
-            positions
-                .iter()
-                .zip(reference)
-                .zip(reach)
-                .fold(false, |moved, ((p, r), &reach)| moved | ((p - r).norm_squared() > reach))
-        } else {
-            let half2 = self.half_skin2();
-            positions.iter().zip(reference).fold(false, |moved, (p, r)| moved | ((p - r).norm_squared() > half2))
-        }
+        positions.iter().enumerate().fold(false, |moved, (k, x)| moved | self.beyond(start + k, x))
     }
 
-    /// The reach of every grain when [`NeighbourList::reach`] is empty: `(s_k/2)²` (m²).
-    pub(crate) fn half_skin2(&self) -> f64 {
-        0.25 * self.skin * self.skin
+    /// Whether grain `i`, now at `x` (m), moved further than its reach since the build.
+    #[inline(always)]
+    pub(crate) fn beyond(&self, i: usize, x: &Vec3) -> bool {
+        let reach = if self.reach.len() == self.reference.len() { self.reach[i] } else { 0.25 * self.skin * self.skin };
+        (x - self.reference[i]).norm_squared() > reach
     }
 }
 

@@ -641,18 +641,18 @@ fn all_finite(v: &[Vec3]) -> bool {
     v.par_chunks(4096).with_min_len(4).all(finite)
 }
 
-/// Non-zero when a component of `x` is infinite or NaN (all its exponent bits set): the test of
-/// [`finite`], to fold into a loop that does more.
+/// The exponent bits of an `f64`: a value is infinite or NaN exactly when all are set.
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+
+/// Non-zero when a component of `x` is infinite or NaN: the test of [`finite`], to fold into a
+/// loop that does more.
 #[inline(always)]
 fn non_finite(x: &Vec3) -> u64 {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     [x.x, x.y, x.z].iter().fold(0, |bad, c| bad | ((c.to_bits() & EXPONENT == EXPONENT) as u64))
 }
 
 /// Whether every component of `v` is finite, in one thread, without an early exit.
 fn finite(v: &[Vec3]) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    // A component is infinite or NaN exactly when all its exponent bits are set.
     v.iter().flat_map(|x| [x.x, x.y, x.z]).fold(0u64, |bad, x| bad | ((x.to_bits() & EXPONENT == EXPONENT) as u64)) == 0
 }
 
@@ -734,16 +734,7 @@ fn first_pass(
             (0..n).for_each(|i| _ = each(i));
             true
         }
-        Some(t) => {
-            let reference = &t.reference[g.start..g.start + n];
-            if t.reach.len() == t.reference.len() {
-                let reach = &t.reach[g.start..g.start + n];
-                (0..n).fold(false, |moved, i| moved | ((each(i) - reference[i]).norm_squared() > reach[i]))
-            } else {
-                let half2 = t.half_skin2();
-                (0..n).fold(false, |moved, i| moved | ((each(i) - reference[i]).norm_squared() > half2))
-            }
-        }
+        Some(t) => (0..n).fold(false, |moved, i| moved | t.beyond(g.start + i, &each(i))),
     };
     found.moved |= moved;
     found.placed &= bad == 0;
