@@ -308,12 +308,7 @@ impl NeighbourList {
             return self.rebuild(particles, walls);
         };
         let order: Vec<usize> = grid.members.iter().map(|&i| i as usize).collect();
-        let carry = self.carry(particles.len());
-        particles.permute(&order);
-        if !self.group.is_empty() {
-            self.group = order.iter().map(|&i| self.group[i]).collect();
-        }
-        self.build(particles, walls, carry, Some(&order), Some(grid.in_member_order()));
+        self.reorder_and_build(particles, walls, &order, Some(grid.in_member_order()));
     }
 
     /// Remove the grains flagged in `remove` (one flag per grain) and rebuild, carrying the history
@@ -334,12 +329,18 @@ impl NeighbourList {
 
     /// Reorder the grains (new grain k is old grain `order[k]`) and rebuild, carrying the history.
     pub fn rebuild_reordered(&mut self, particles: &mut Particles, walls: &[Wall], order: &[usize]) {
+        self.reorder_and_build(particles, walls, order, None);
+    }
+
+    /// [`Self::rebuild_reordered`], the pair search on `grid` (the grid of the reordered grains)
+    /// when given.
+    fn reorder_and_build(&mut self, particles: &mut Particles, walls: &[Wall], order: &[usize], grid: Option<Grid>) {
         let carry = self.carry(particles.len());
         particles.permute(order);
         if !self.group.is_empty() {
             self.group = order.iter().map(|&i| self.group[i]).collect();
         }
-        self.build(particles, walls, carry, Some(order), None);
+        self.build(particles, walls, carry, Some(order), grid);
     }
 
     /// The current slots and their history, for the build that replaces them, `n` being the

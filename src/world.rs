@@ -66,6 +66,12 @@ struct GrainView {
 const _: () = assert!(std::mem::size_of::<GrainView>() == 96 && std::mem::align_of::<GrainView>() == 32);
 
 impl GrainView {
+    /// The view of grain `i` of chunk `g`.
+    #[inline(always)]
+    fn of(g: &ParticlesChunk, i: usize) -> Self {
+        GrainView { x: g.position[i], r: g.radius[i], v: g.velocity[i], m: g.mass[i], w: g.omega[i], pad: 0.0 }
+    }
+
     /// The view as three rows of four values: `[x, y, z, r]`, `[vx, vy, vz, m]`, `[wx, wy, wz, 0]`.
     #[inline(always)]
     fn rows(&self) -> &[[f64; 4]; 3] {
@@ -698,7 +704,7 @@ impl ViewChunks {
 /// Fill the contact views of the grains of chunk `g`.
 fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
     for (i, view) in views.iter_mut().enumerate() {
-        *view = GrainView { x: g.position[i], r: g.radius[i], v: g.velocity[i], m: g.mass[i], w: g.omega[i], pad: 0.0 };
+        *view = GrainView::of(g, i);
     }
 }
 
@@ -716,26 +722,15 @@ fn first_pass(
     first(g);
     // One loop for the rest (the chunk's arrays read once, not once per task), each task as its
     // own pass would do it: the same results.
-    let n = g.len();
-    let (views, radius, mass) = (&mut views[..n], &g.radius[..n], &g.mass[..n]);
-    let (position, velocity, omega) = (&g.position[..n], &g.velocity[..n], &g.omega[..n]);
-    let (force, torque) = (&mut g.force[..n], &mut g.torque[..n]);
-    let mut bad = 0;
-    let mut each = |i: usize| {
-        let x = position[i];
+    let (mut bad, mut moved) = (0, false);
+    for (i, view) in views[..g.len()].iter_mut().enumerate() {
+        let x = g.position[i];
         bad |= non_finite(&x);
-        views[i] = GrainView { x, r: radius[i], v: velocity[i], m: mass[i], w: omega[i], pad: 0.0 };
-        force[i] = Vec3::zeros();
-        torque[i] = Vec3::zeros();
-        x
-    };
-    let moved = match tracker {
-        None => {
-            (0..n).for_each(|i| _ = each(i));
-            true
-        }
-        Some(t) => (0..n).fold(false, |moved, i| moved | t.beyond(g.start + i, &each(i))),
-    };
+        moved |= tracker.is_none_or(|t| t.beyond(g.start + i, &x));
+        *view = GrainView::of(g, i);
+        g.force[i] = Vec3::zeros();
+        g.torque[i] = Vec3::zeros();
+    }
     found.moved |= moved;
     found.placed &= bad == 0;
 }
