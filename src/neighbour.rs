@@ -716,11 +716,11 @@ mod tests {
         nl.rebuild(&p, &[]);
         assert_eq!(nl.pairs, vec![[0, 1]]);
         let spring = Vec3::new(1e-4, -2e-4, 0.0);
-        nl.pair_history[0] = TangentialHistory { spring, sliding: true };
+        nl.pair_history[0] = TangentialHistory::new(spring, true);
         nl.rebuild_sorted(&mut p, &[]);
         assert_eq!(p.id, vec![1, 2, 0], "sorted by z cell, then x cell");
         assert_eq!(nl.pairs, vec![[0, 2]], "the pair now starts with grain id 1");
-        assert_eq!(nl.pair_history[0], TangentialHistory { spring: -spring, sliding: true });
+        assert_eq!(nl.pair_history[0], TangentialHistory::new(-spring, true));
         // An unchanged order carries the spring as it is.
         nl.rebuild_sorted(&mut p, &[]);
         assert_eq!(nl.pair_history[0].spring, -spring);
@@ -802,7 +802,7 @@ mod tests {
         assert_eq!(nl.pairs, vec![[0, 1], [1, 2], [2, 3]]);
         assert_eq!(nl.wall_pairs.len(), 4);
         assert!(nl.incidence.is_empty(), "a rebuild leaves the incidence lists to be built on demand");
-        let used = TangentialHistory { spring: Vec3::new(1e-5, 0.0, 0.0), sliding: true };
+        let used = TangentialHistory::new(Vec3::new(1e-5, 0.0, 0.0), true);
         nl.pair_history.iter_mut().for_each(|h| *h = used);
         nl.wall_history.iter_mut().for_each(|h| *h = used);
         nl.forget_grain(2);

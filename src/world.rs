@@ -693,10 +693,12 @@ impl ViewChunks {
     /// View `i`.
     ///
     /// # Safety
-    /// Nothing writes view `i` while the reference lives (views of other grains may be written).
+    /// `i` is below the number of views (the sweeps check their slab's indices once, in bulk:
+    /// [`Ctx::grains`]), and nothing writes view `i` while the reference lives (views of other
+    /// grains may be written).
     #[inline(always)]
     unsafe fn at(&self, i: usize) -> &GrainView {
-        assert!(i < self.1);
+        debug_assert!(i < self.1);
         unsafe { &*self.0.add(i) }
     }
 }
@@ -1058,6 +1060,11 @@ impl<L: ContactLaw> Ctx<'_, L> {
         w0: usize,
         sink: &mut impl Sink,
     ) {
+        // Every view this slab reads lies within the views: its grains, and both grains of each of
+        // its pair slots (checked here at once, in vector code, instead of at every read).
+        let own = &self.pairs[self.pair_start[a] as usize..self.pair_start[b] as usize];
+        let top = own.iter().fold(0, |m, p| m.max(p[0]).max(p[1])) as usize;
+        assert!(b <= self.views.1 && (own.is_empty() || top < self.views.1), "pair indices within the grains");
         let mut f = Vec3::zeros();
         let mut t = Vec3::zeros();
         // A law without history gets a scratch slot (never read): its history arrays are empty.
@@ -1088,20 +1095,45 @@ impl<L: ContactLaw> Ctx<'_, L> {
         // order.
         let end = self.pair_start[b] as usize;
         let mut slot = self.pair_start[a] as usize;
-        let mut touch = [0usize; SWEEP_BLOCK];
+        // The queues: `touch` with room for three copies that pad the last group to four lanes.
+        let mut touch = [0usize; SWEEP_BLOCK + 3];
         let mut apart = [0usize; SWEEP_BLOCK];
         let mut queued = 0;
+        // SAFETY (the unchecked pair reads below): the slots lie in `slot..end`, within the pairs.
+        assert!(end <= self.pairs.len());
+        let pair = |s: usize| unsafe { *self.pairs.get_unchecked(s) };
         while slot < end || queued > 0 {
             let stop = (slot + SWEEP_BLOCK - queued).min(end);
             let mut n_apart = 0;
-            for s in slot..stop {
-                let [i, j] = self.pairs[s];
-                // SAFETY: as for the wall slots.
-                let t = unsafe { touching(self.views.at(i as usize), self.views.at(j as usize)) };
-                touch[queued] = s;
-                apart[n_apart] = s;
+            // Queue slot `s` as touching (`t`) or apart. SAFETY: at most `SWEEP_BLOCK − queued`
+            // slots are sorted in a pass, so both queues stay below `SWEEP_BLOCK` entries.
+            let mut sort = |s: usize, t: bool| unsafe {
+                debug_assert!(queued < SWEEP_BLOCK && n_apart < SWEEP_BLOCK);
+                *touch.get_unchecked_mut(queued) = s;
+                *apart.get_unchecked_mut(n_apart) = s;
                 queued += t as usize;
                 n_apart += !t as usize;
+            };
+            // Four slots at a time in lanes (the operations of `touching` per lane: the same
+            // decisions), the last 0-3 one by one.
+            let mut s = slot;
+            while s + 4 <= stop {
+                let p = [pair(s), pair(s + 1), pair(s + 2), pair(s + 3)];
+                // SAFETY: as for the wall slots.
+                let row = |g: u32| unsafe { &self.views.at(g as usize).rows()[0] };
+                let [ix, iy, iz, ir] = W::transpose([row(p[0][0]), row(p[1][0]), row(p[2][0]), row(p[3][0])]);
+                let [jx, jy, jz, jr] = W::transpose([row(p[0][1]), row(p[1][1]), row(p[2][1]), row(p[3][1])]);
+                let d = V3::new(jx, jy, jz) - V3::new(ix, iy, iz);
+                let m = W::mask_store(touching_lanes(d.norm_squared(), ir + jr));
+                for (k, &t) in m.iter().enumerate() {
+                    sort(s + k, t);
+                }
+                s += 4;
+            }
+            for s in s..stop {
+                let [i, j] = pair(s);
+                // SAFETY: as for the wall slots.
+                sort(s, unsafe { touching(self.views.at(i as usize), self.views.at(j as usize)) });
             }
             slot = stop;
             for &s in &apart[..n_apart] {
@@ -1110,46 +1142,47 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 }
                 sink.apart(s);
             }
-            // Whole groups of four while slots remain to be sorted; the rest at the end.
+            // Whole groups of four while slots remain to be sorted; the rest at the end, its last
+            // group padded with copies of its last slot (they compute what it does).
             let ready = if slot < end { queued / 4 * 4 } else { queued };
+            if ready % 4 != 0 {
+                let last = touch[ready - 1];
+                touch[ready..ready.next_multiple_of(4)].fill(last);
+            }
             let mut q = 0;
             while q < ready {
                 let n = (ready - q).min(4);
-                let ls = [touch[q], touch[q + 1.min(n - 1)], touch[q + 2.min(n - 1)], touch[q + 3.min(n - 1)]];
-                let p = [self.pairs[ls[0]], self.pairs[ls[1]], self.pairs[ls[2]], self.pairs[ls[3]]];
+                let ls: [usize; 4] = touch[q..q + 4].try_into().expect("four queued slots");
+                let p = [pair(ls[0]), pair(ls[1]), pair(ls[2]), pair(ls[3])];
                 let is = [p[0][0] as usize, p[1][0] as usize, p[2][0] as usize, p[3][0] as usize];
                 let js = [p[0][1] as usize, p[1][1] as usize, p[2][1] as usize, p[3][1] as usize];
                 // SAFETY: as for the wall slots.
                 let (ai, bj) = unsafe { (gather::<W>(&self.views, is), gather::<W>(&self.views, js)) };
                 let mut h = LaneHistory::<W>::new();
                 if L::HAS_HISTORY {
-                    let o = [
-                        &pair_history[ls[0] - p0],
-                        &pair_history[ls[1] - p0],
-                        &pair_history[ls[2] - p0],
-                        &pair_history[ls[3] - p0],
-                    ];
-                    let sx = W::load([o[0].spring.x, o[1].spring.x, o[2].spring.x, o[3].spring.x]);
-                    let sy = W::load([o[0].spring.y, o[1].spring.y, o[2].spring.y, o[3].spring.y]);
-                    let sz = W::load([o[0].spring.z, o[1].spring.z, o[2].spring.z, o[3].spring.z]);
-                    let sliding = W::mask_load([o[0].sliding, o[1].sliding, o[2].sliding, o[3].sliding]);
-                    h = LaneHistory { spring: V3::new(sx, sy, sz), sliding };
+                    // The four histories as rows [ζx, ζy, ζz, flag]: one transpose.
+                    let w = |k: usize| pair_history[ls[k] - p0].words();
+                    let [sx, sy, sz, flag] = W::transpose([w(0), w(1), w(2), w(3)]);
+                    h = LaneHistory { spring: V3::new(sx, sy, sz), sliding: flag.mask_of_word() };
                 }
                 let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
+                if L::HAS_HISTORY {
+                    // Back the same way; a padding lane rewrites its slot with the same value.
+                    let rows = W::rows([h.spring.x, h.spring.y, h.spring.z, W::word_of_mask(h.sliding)]);
+                    for (k, row) in rows.into_iter().enumerate() {
+                        // SAFETY: the flag word is `word_of_mask`'s: 0 or 1.
+                        unsafe { pair_history[ls[k] - p0].set_words(row) };
+                    }
+                }
                 let out = [
                     [o.force.x.store(), o.force.y.store(), o.force.z.store()],
                     [o.torque_i.x.store(), o.torque_i.y.store(), o.torque_i.z.store()],
                     [o.torque_j.x.store(), o.torque_j.y.store(), o.torque_j.z.store()],
-                    [h.spring.x.store(), h.spring.y.store(), h.spring.z.store()],
                 ];
-                let sliding = W::mask_store(h.sliding);
                 let get = |q: usize, k: usize| Vec3::new(out[q][0][k], out[q][1][k], out[q][2][k]);
                 for k in 0..n {
                     while g < is[k] {
                         finish!();
-                    }
-                    if L::HAS_HISTORY {
-                        pair_history[ls[k] - p0] = TangentialHistory { spring: get(3, k), sliding: sliding[k] };
                     }
                     let o = SlotOut { force: get(0, k), torque_i: get(1, k), torque_j: get(2, k) };
                     f += o.force;
@@ -1377,7 +1410,7 @@ mod tests {
         let mut w = World::new(p, vec![], law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-3).unwrap();
         w.keep_pair_forces = true;
         w.compute_forces();
-        let stale = TangentialHistory { spring: Vec3::new(1e-7, -2e-7, 3e-7), sliding: true };
+        let stale = TangentialHistory::new(Vec3::new(1e-7, -2e-7, 3e-7), true);
         w.neighbours.pair_history.fill(stale);
         w.compute_forces();
         let p = &w.particles;

@@ -83,7 +83,7 @@ proptest! {
             r_eff,
             m_eff,
         };
-        let h0 = TangentialHistory { spring: spring - n * n.dot(&spring), sliding: false };
+        let h0 = TangentialHistory::new(spring - n * n.dot(&spring), false);
         let (mut h1, mut h2) = (h0, h0);
         let a = law.force(&g, &mut h1, 1e-6);
         let b = law.force_reference(&g, &mut h2, 1e-6);
@@ -553,7 +553,7 @@ proptest! {
                 let g = ContactGeometry {
                     normal: n, overlap, overlap_rate: rate, tangential_velocity: vt - n * n.dot(&vt), r_eff, m_eff,
                 };
-                (g, TangentialHistory { spring: spring - n * n.dot(&spring), sliding })
+                (g, TangentialHistory::new(spring - n * n.dot(&spring), sliding))
             })
             .collect();
         check(ThesisContact::THESIS, &cases)?;

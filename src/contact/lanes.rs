@@ -8,6 +8,7 @@
 //! instance, in the same order, so four contacts evaluated together give the same bits as one at a
 //! time (tested): results do not depend on how the slots fall into groups of four.
 
+use crate::contact::tangential::SLIDING_WORD;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// One `f64` or several, with the operations the contact kernels need. Every operation acts on
@@ -263,6 +264,25 @@ pub trait Wide: Lane {
     fn transpose(rows: [&[f64; 4]; 4]) -> [Self; 4] {
         [0, 1, 2, 3].map(|c| Self::load([rows[0][c], rows[1][c], rows[2][c], rows[3][c]]))
     }
+    /// Rows of the 4×4 matrix with columns `cols`: row `k` is lane `k` of each column (the
+    /// inverse of [`Wide::transpose`]).
+    #[inline(always)]
+    fn rows(cols: [Self; 4]) -> [[f64; 4]; 4] {
+        let c = cols.map(Self::store);
+        [0, 1, 2, 3].map(|k| [c[0][k], c[1][k], c[2][k], c[3][k]])
+    }
+    /// True in the lanes whose bits are not all zero: the flag words of four tangential histories
+    /// (their bits the crate's `SLIDING_WORD` or 0) as a mask.
+    #[inline(always)]
+    fn mask_of_word(self) -> Self::Mask {
+        let w = self.store();
+        Self::mask_load([0, 1, 2, 3].map(|k| w[k].to_bits() != 0))
+    }
+    /// Per lane the flag word of `m`: bits `SLIDING_WORD` where true, 0 where false.
+    #[inline(always)]
+    fn word_of_mask(m: Self::Mask) -> Self {
+        Self::load(Self::mask_store(m).map(|b| f64::from_bits(if b { SLIDING_WORD } else { 0 })))
+    }
 }
 
 impl Wide for F4 {
@@ -295,7 +315,7 @@ pub(crate) struct F4x(std::arch::x86_64::__m256d);
 mod avx {
     //! [`F4x`]'s operations. SAFETY (every `unsafe` block below): AVX is available, as `F4x` values
     //! exist only in code that runs after the AVX2 check (see [`F4x`]).
-    use super::{F4x, Lane, Wide};
+    use super::{F4x, Lane, SLIDING_WORD, Wide};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -455,6 +475,33 @@ mod avx {
                 ]
             }
         }
+        /// The shuffles of [`Wide::transpose`] (a transpose is its own inverse), then four row
+        /// stores.
+        #[inline(always)]
+        fn rows(cols: [Self; 4]) -> [[f64; 4]; 4] {
+            let mut out = [[0.0; 4]; 4];
+            unsafe {
+                let t0 = _mm256_unpacklo_pd(cols[0].0, cols[1].0);
+                let t1 = _mm256_unpackhi_pd(cols[0].0, cols[1].0);
+                let t2 = _mm256_unpacklo_pd(cols[2].0, cols[3].0);
+                let t3 = _mm256_unpackhi_pd(cols[2].0, cols[3].0);
+                _mm256_storeu_pd(out[0].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t0, t2));
+                _mm256_storeu_pd(out[1].as_mut_ptr(), _mm256_permute2f128_pd::<0x20>(t1, t3));
+                _mm256_storeu_pd(out[2].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t0, t2));
+                _mm256_storeu_pd(out[3].as_mut_ptr(), _mm256_permute2f128_pd::<0x31>(t1, t3));
+            }
+            out
+        }
+        /// All bits set where the word is 1 (`0 − 1`), none where it is 0; a word is never other
+        /// than 0 or [`SLIDING_WORD`], which is 1 on x86-64 (little-endian).
+        #[inline(always)]
+        fn mask_of_word(self) -> M4x {
+            M4x(unsafe { _mm256_castsi256_pd(_mm256_sub_epi64(_mm256_setzero_si256(), _mm256_castpd_si256(self.0))) })
+        }
+        #[inline(always)]
+        fn word_of_mask(m: M4x) -> Self {
+            F4x(unsafe { _mm256_and_pd(m.0, _mm256_castsi256_pd(_mm256_set1_epi64x(SLIDING_WORD as i64))) })
+        }
     }
 }
 
@@ -593,5 +640,55 @@ impl<T: Lane> LaneHistory<T> {
 impl<T: Lane> Default for LaneHistory<T> {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+    use crate::contact::TangentialHistory;
+
+    /// Four histories through the sweep's path, in both lane types: their words transposed into
+    /// lanes give back each spring component and sliding flag, and the lanes turned back into
+    /// words and stored give the four histories again. Fails when the layout of a history or the
+    /// flag's word is not what the transposes assume.
+    fn histories_round_trip<W: Wide>() {
+        let h = [
+            TangentialHistory::new(Vec3::new(1e-6, -2e-6, 3e-6), true),
+            TangentialHistory::new(Vec3::new(-4e-7, 5e-7, -6e-7), false),
+            TangentialHistory::new(Vec3::new(8e-8, -9e-8, 7e-9), true),
+            TangentialHistory::new(Vec3::new(-1e-9, 2e-9, -3e-9), false),
+        ];
+        let [x, y, z, flag] = W::transpose([h[0].words(), h[1].words(), h[2].words(), h[3].words()]);
+        let sliding = W::mask_store(flag.mask_of_word());
+        for k in 0..4 {
+            assert_eq!(Vec3::new(x.get(k), y.get(k), z.get(k)), h[k].spring, "lane {k}");
+            assert_eq!(sliding[k], h[k].sliding, "lane {k}");
+        }
+        let rows = W::rows([x, y, z, W::word_of_mask(flag.mask_of_word())]);
+        let mut back = [TangentialHistory::new(Vec3::repeat(9.0), true); 4];
+        for (b, row) in back.iter_mut().zip(rows) {
+            // SAFETY: the flag word is `word_of_mask`'s.
+            unsafe { b.set_words(row) };
+        }
+        // Bits, not values: a lane that took another lane's component shows.
+        let bits = |h: &[TangentialHistory; 4]| h.map(|h| (h.spring.map(f64::to_bits), h.sliding));
+        assert_eq!(bits(&back), bits(&h));
+    }
+
+    #[test]
+    fn histories_round_trip_through_lanes() {
+        histories_round_trip::<F4>();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is there (checked just above).
+            unsafe { avx2() };
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn avx2() {
+            histories_round_trip::<F4x>();
+        }
     }
 }

@@ -82,7 +82,7 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
                 r_eff: g.r_eff.get(k),
                 m_eff: g.m_eff.get(k),
             };
-            let mut hist = TangentialHistory { spring: h.spring.get(k), sliding: T::mask_get(h.sliding, k) };
+            let mut hist = TangentialHistory::new(h.spring.get(k), T::mask_get(h.sliding, k));
             let f = if one.overlap > 0.0 { self.force(&one, &mut hist, dt) } else { ContactForce::default() };
             fn_.set(k, f.normal);
             ft.set(k, &f.tangential);

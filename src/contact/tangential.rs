@@ -14,18 +14,58 @@ use crate::contact::lanes::{Lane, LaneHistory, V3};
 use serde::{Deserialize, Serialize};
 
 /// What a tangential law remembers between steps for one contact.
+///
+/// Laid out as four 8-byte words, `[ζx, ζy, ζz, sliding]`, the last one the flag's byte and seven
+/// zero bytes, so that the contact sweep loads and stores four histories with one 4×4 transpose
+/// in vector registers.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(32))]
 pub struct TangentialHistory {
     /// The tangential spring elongation `ζ` in the world frame (m).
     pub spring: Vec3,
     /// True while the contact slides (dynamic regime); it then stays sliding as long as the
     /// trial force exceeds the dynamic limit `μ_d F_n`.
     pub sliding: bool,
+    /// Always zero: makes the four words initialised (not serialised).
+    #[serde(skip)]
+    pad: [u8; 7],
 }
+
+/// The bits of the last word of [`TangentialHistory::words`] when sliding: the flag's byte 1
+/// then seven zero bytes, in the machine's byte order (1 on little-endian machines).
+pub(crate) const SLIDING_WORD: u64 = u64::from_ne_bytes([1, 0, 0, 0, 0, 0, 0, 0]);
+
+// Four words: repr(C), Vec3 is repr(C) [f64; 3], then the flag and its seven zero bytes.
+const _: () = assert!(std::mem::size_of::<TangentialHistory>() == 32);
 
 impl TangentialHistory {
     /// A fresh history, as created on first touch.
-    pub const NEW: Self = Self { spring: Vec3::new(0.0, 0.0, 0.0), sliding: false };
+    pub const NEW: Self = Self::new(Vec3::new(0.0, 0.0, 0.0), false);
+
+    /// The history of spring `spring` (m, world frame) and sliding state `sliding`.
+    pub const fn new(spring: Vec3, sliding: bool) -> Self {
+        Self { spring, sliding, pad: [0; 7] }
+    }
+
+    /// The four words: the spring's components, then the flag as the bits of an `f64`
+    /// ([`SLIDING_WORD`] or 0).
+    #[inline(always)]
+    pub(crate) fn words(&self) -> &[f64; 4] {
+        // SAFETY: 32 initialised bytes (the padding is a zero field), 32-aligned; any bits are an f64.
+        unsafe { &*(self as *const Self as *const [f64; 4]) }
+    }
+
+    /// Set from four words as [`Self::words`] gives them.
+    ///
+    /// # Safety
+    /// The last word's bits are [`SLIDING_WORD`] or 0 (they become the flag's byte and its zero
+    /// padding).
+    #[inline(always)]
+    pub(crate) unsafe fn set_words(&mut self, w: [f64; 4]) {
+        debug_assert!(matches!(w[3].to_bits(), 0 | SLIDING_WORD), "a sliding word {:#x}", w[3].to_bits());
+        // SAFETY: as for `words`; the flag byte is 0 or 1 and the padding 0 (the caller's word).
+        unsafe { *(self as *mut Self as *mut [f64; 4]) = w };
+    }
 }
 
 /// Parameters of the Cundall-Strack tangential spring with static and dynamic friction after
