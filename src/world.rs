@@ -285,16 +285,9 @@ impl<L: ContactLaw> World<L> {
         let (dt, gravity) = (self.dt, self.gravity);
         match (self.integrator, self.clumps.is_some()) {
             (Integrator::Gear5(c), false) => {
-                let m = c.multipliers(dt);
-                let first: &Half<'_> = &|g| gear5::predict_chunk(g, dt);
-                let second: &Half<'_> = &|g| gear5::correct_chunk(g, &m, gravity);
-                self.fused_step(first, second, pre, ahead)
+                self.fused_step(&GearHalves { dt, m: c.multipliers(dt), gravity }, pre, ahead)
             }
-            (Integrator::VelocityVerlet, false) => {
-                let first: &Half<'_> = &|g| verlet::first_half_chunk(g, dt);
-                let second: &Half<'_> = &|g| verlet::second_half_chunk(g, gravity, dt);
-                self.fused_step(first, second, pre, ahead)
-            }
+            (Integrator::VelocityVerlet, false) => self.fused_step(&VerletHalves { dt, gravity }, pre, ahead),
             // Clumps: the contacts are between members, placed from the bodies after the first half.
             (Integrator::Gear5(c), true) => {
                 gear5::predict(&mut self.particles, dt);
@@ -326,13 +319,9 @@ impl<L: ContactLaw> World<L> {
     /// what it found; with `ahead`, each slab's grains go on to pass (1) of the next step right
     /// after their second half (in cache: the next step then starts at its pass (2)), and what it
     /// found is returned.
-    fn fused_step(
-        &mut self,
-        first: &Half<'_>,
-        second: &Half<'_>,
-        pre: Option<Finished>,
-        ahead: bool,
-    ) -> Result<Option<Finished>, Error> {
+    fn fused_step<H: Halves>(&mut self, h: &H, pre: Option<Finished>, ahead: bool) -> Result<Option<Finished>, Error> {
+        let first: &FirstPass<'_> = &|g, views, tracker, found| first_pass(h, g, views, tracker, found);
+        let second: &SecondPass<'_> = &|g| second_pass(h, g);
         let n = self.particles.len();
         let Finished { placed, moved, .. } = match pre {
             Some(found) => found,
@@ -348,7 +337,7 @@ impl<L: ContactLaw> World<L> {
                     // SAFETY: each chunk index is handed out once.
                     let mut g = unsafe { source.chunk(k) };
                     let views = unsafe { views.chunk(g.start, g.len()) };
-                    first_pass(first, &mut g, views, tracks.then_some(nl.tracker()), acc);
+                    first(&mut g, views, tracks.then_some(nl.tracker()), acc);
                 })
                 .into_iter()
                 .fold(Finished::new(), Finished::and)
@@ -658,6 +647,7 @@ fn non_finite(x: &Vec3) -> u64 {
 }
 
 /// Whether every component of `v` is finite, in one thread, without an early exit.
+#[inline(always)]
 fn finite(v: &[Vec3]) -> bool {
     v.iter().flat_map(|x| [x.x, x.y, x.z]).fold(0u64, |bad, x| bad | ((x.to_bits() & EXPONENT == EXPONENT) as u64)) == 0
 }
@@ -710,18 +700,93 @@ fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
     }
 }
 
+/// The two halves of an integrator's step on a chunk of spheres.
+trait Halves: Sync {
+    /// The first half (Gear predictor, Verlet kick-drift).
+    fn first(&self, c: &mut ParticlesChunk);
+    /// The second half (Gear corrector, Verlet kick) from the forces and torques.
+    fn second(&self, c: &mut ParticlesChunk);
+}
+
+/// Velocity Verlet's halves ([`verlet`]) at time step `dt` (s) under `gravity` (m/s²).
+struct VerletHalves {
+    dt: f64,
+    gravity: Vec3,
+}
+
+impl Halves for VerletHalves {
+    #[inline(always)]
+    fn first(&self, c: &mut ParticlesChunk) {
+        verlet::first_half_chunk(c, self.dt);
+    }
+    #[inline(always)]
+    fn second(&self, c: &mut ParticlesChunk) {
+        verlet::second_half_chunk(c, self.gravity, self.dt);
+    }
+}
+
+/// The Gear predictor-corrector's halves ([`gear5`]) at time step `dt` (s), with the corrector's
+/// multipliers `m` at that step, under `gravity` (m/s²).
+struct GearHalves {
+    dt: f64,
+    m: [f64; 5],
+    gravity: Vec3,
+}
+
+impl Halves for GearHalves {
+    #[inline(always)]
+    fn first(&self, c: &mut ParticlesChunk) {
+        gear5::predict_chunk(c, self.dt);
+    }
+    #[inline(always)]
+    fn second(&self, c: &mut ParticlesChunk) {
+        gear5::correct_chunk(c, &self.m, self.gravity);
+    }
+}
+
 /// Pass (1) of a step on the grains of chunk `g` ([`World::fused_step`]): the integrator's
-/// `first` half, the neighbour-list check (against `tracker`; none: the list is stale, a rebuild
+/// first half, the neighbour-list check (against `tracker`; none: the list is stale, a rebuild
 /// is due), the contact views (`views`, the chunk's), the force and torque sums zeroed, the
-/// positions checked for finiteness; what it finds folded into `found`.
-fn first_pass(
-    first: &Half<'_>,
+/// positions checked for finiteness; what it finds folded into `found`. In its AVX2 copy when
+/// [`uses_avx2`] (the same operations, so the same bits).
+fn first_pass<H: Halves>(
+    h: &H,
     g: &mut ParticlesChunk,
     views: &mut [GrainView],
     tracker: Option<Tracker>,
     found: &mut Finished,
 ) {
-    first(g);
+    #[cfg(target_arch = "x86_64")]
+    if uses_avx2() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        unsafe { first_pass_avx2(h, g, views, tracker, found) };
+        return;
+    }
+    first_pass_body(h, g, views, tracker, found)
+}
+
+/// [`first_pass`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn first_pass_avx2<H: Halves>(
+    h: &H,
+    g: &mut ParticlesChunk,
+    views: &mut [GrainView],
+    tracker: Option<Tracker>,
+    found: &mut Finished,
+) {
+    first_pass_body(h, g, views, tracker, found)
+}
+
+#[inline(always)]
+fn first_pass_body<H: Halves>(
+    h: &H,
+    g: &mut ParticlesChunk,
+    views: &mut [GrainView],
+    tracker: Option<Tracker>,
+    found: &mut Finished,
+) {
+    h.first(g);
     // One loop for the rest (the chunk's arrays read once, not once per task), each task as its
     // own pass would do it: the same results.
     let (mut bad, mut moved) = (0, false);
@@ -737,15 +802,43 @@ fn first_pass(
     found.placed &= bad == 0;
 }
 
-/// A half of the integrator's step on a chunk of grains.
-type Half<'a> = dyn Fn(&mut ParticlesChunk) + Sync + 'a;
+/// The integrator's second half on chunk `g` and the finiteness check of the state it leaves
+/// (positions, velocities, angular velocities): true when finite. In its AVX2 copy when
+/// [`uses_avx2`], as [`first_pass`].
+fn second_pass<H: Halves>(h: &H, g: &mut ParticlesChunk) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if uses_avx2() {
+        // SAFETY: the processor supports AVX2 (checked just above).
+        return unsafe { second_pass_avx2(h, g) };
+    }
+    second_pass_body(h, g)
+}
+
+/// [`second_pass`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn second_pass_avx2<H: Halves>(h: &H, g: &mut ParticlesChunk) -> bool {
+    second_pass_body(h, g)
+}
+
+#[inline(always)]
+fn second_pass_body<H: Halves>(h: &H, g: &mut ParticlesChunk) -> bool {
+    h.second(g);
+    finite(g.position) && finite(g.velocity) && finite(g.omega)
+}
+
+/// [`first_pass`] with the integrator chosen.
+type FirstPass<'a> = dyn Fn(&mut ParticlesChunk, &mut [GrainView], Option<Tracker>, &mut Finished) + Sync + 'a;
+
+/// [`second_pass`] with the integrator chosen.
+type SecondPass<'a> = dyn Fn(&mut ParticlesChunk) -> bool + Sync + 'a;
 
 /// What the finishing of the grains does once their forces are complete ([`contact_forces`]).
 struct Finish<'f> {
-    /// The integrator's second half; the state is then checked for finiteness.
-    second: &'f (dyn Fn(&mut ParticlesChunk) + Sync),
-    /// Pass (1) of the next step with this first half ([`first_pass`]), if it is to follow.
-    next: Option<&'f (dyn Fn(&mut ParticlesChunk) + Sync)>,
+    /// The integrator's second half and the finiteness check of the state ([`second_pass`]).
+    second: &'f SecondPass<'f>,
+    /// Pass (1) of the next step ([`first_pass`]), if it is to follow.
+    next: Option<&'f FirstPass<'f>>,
 }
 
 /// What the passes over the grains found, folded over chunks or slabs.
@@ -979,11 +1072,12 @@ fn slab_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s:
     slab_sweep::<crate::contact::lanes::F4x, L>(c, a, b, keep, s)
 }
 
-/// Whether the contact sweeps may use their AVX2 copies (when the processor has AVX2); on by
-/// default. See [`set_avx2`].
+/// Whether the contact sweeps and the per-grain passes of a step may use their AVX2 copies (when
+/// the processor has AVX2); on by default. See [`set_avx2`].
 static AVX2_ALLOWED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
-/// Allow (the default) or forbid the AVX2 copies of the contact sweeps, for the whole process.
+/// Allow (the default) or forbid the AVX2 copies of the contact sweeps and of the per-grain passes
+/// (integrator halves, checks, views), for the whole process.
 /// The copies perform the same IEEE operations as the SSE2 baseline (Rust fuses no multiply-add
 /// unless asked), so results are the same bits either way: the switch exists for the test that
 /// checks this and for `sablier bench skip`, which shows what the copies save.
@@ -1364,14 +1458,13 @@ fn contact_forces<L: ContactLaw>(
             // SAFETY: the scheduler runs F_k once, after the only slabs that write these grains'
             // forces (k - 1 and k), and no slab reads the grain arrays (they read the views).
             let mut g = unsafe { source.range(slabs[k] as usize, slabs[k + 1] as usize) };
-            (f.second)(&mut g);
-            let sound = finite(g.position) && finite(g.velocity) && finite(g.omega);
+            let sound = (f.second)(&mut g);
             found.sound &= sound;
             // A slab whose state diverged stays as the step left it, for the error to show.
             if let (Some(first), true) = (f.next, sound) {
                 // SAFETY: the only sweeps that read these views (k - 1 and k) are done.
                 let views = unsafe { views.chunk(g.start, g.len()) };
-                first_pass(first, &mut g, views, tracker, found);
+                first(&mut g, views, tracker, found);
             }
         }
     });

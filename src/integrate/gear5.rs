@@ -37,7 +37,7 @@ pub fn predict(p: &mut Particles, dt: f64) {
 }
 
 /// [`predict`] for the grains of one chunk.
-#[inline]
+#[inline(always)]
 pub fn predict_chunk(c: &mut ParticlesChunk, dt: f64) {
     for i in 0..c.len() {
         taylor(&mut c.position[i], &mut c.velocity[i], &mut c.acceleration[i], &mut c.jerk[i], &c.snap[i], dt);
@@ -80,7 +80,7 @@ pub fn correct(p: &mut Particles, coefficients: &GearCoefficients, gravity: Vec3
 
 /// [`correct`] for the grains of one chunk, with the multipliers `m` of
 /// [`GearCoefficients::multipliers`] at the step's `dt`.
-#[inline]
+#[inline(always)]
 pub fn correct_chunk(c: &mut ParticlesChunk, m: &[f64; 5], gravity: Vec3) {
     for i in 0..c.len() {
         let delta = c.force[i] / c.mass[i] + gravity - c.acceleration[i];

@@ -17,7 +17,7 @@ pub fn first_half(p: &mut Particles, dt: f64) {
 }
 
 /// [`first_half`] for the grains of one chunk.
-#[inline]
+#[inline(always)]
 pub fn first_half_chunk(c: &mut ParticlesChunk, dt: f64) {
     let half = 0.5 * dt;
     for i in 0..c.len() {
@@ -39,7 +39,7 @@ pub fn second_half(p: &mut Particles, gravity: Vec3, dt: f64) {
 }
 
 /// [`second_half`] for the grains of one chunk.
-#[inline]
+#[inline(always)]
 pub fn second_half_chunk(c: &mut ParticlesChunk, gravity: Vec3, dt: f64) {
     let half = 0.5 * dt;
     for i in 0..c.len() {
