@@ -247,3 +247,24 @@ pub fn liggghts_history_lanes<T: Lane>(
     history.sliding = slide;
     V3::select(slide, &slide_force, &stick_force)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The serialised form of a history is the spring's three components and the flag, as before
+    /// the padding field existed (checkpoints of format 4 written by earlier sessions read back):
+    /// the bytes equal those of the plain tuple `(ζx, ζy, ζz, sliding)`, and they decode to the
+    /// same history. Fails when the padding is serialised.
+    #[test]
+    fn the_padding_is_not_part_of_the_serialised_form() {
+        let spring = Vec3::new(1e-6, -2e-6, 3e-6);
+        for sliding in [false, true] {
+            let h = TangentialHistory::new(spring, sliding);
+            let bytes = bincode::serialize(&h).expect("serialises");
+            let plain = bincode::serialize(&((spring.x, spring.y, spring.z), sliding)).expect("serialises");
+            assert_eq!(bytes, plain);
+            assert_eq!(bincode::deserialize::<TangentialHistory>(&plain).expect("decodes"), h);
+        }
+    }
+}
