@@ -700,7 +700,9 @@ fn fill_views(g: &ParticlesChunk, views: &mut [GrainView]) {
     }
 }
 
-/// The two halves of an integrator's step on a chunk of spheres.
+/// The two halves of an integrator's step on a chunk of spheres. A trait rather than closures: its
+/// methods inline into the AVX2 copies of the passes ([`first_pass`], [`second_pass`]), which a
+/// closure, compiled apart without the target feature, would not.
 trait Halves: Sync {
     /// The first half (Gear predictor, Verlet kick-drift).
     fn first(&self, c: &mut ParticlesChunk);
@@ -1193,8 +1195,8 @@ impl<L: ContactLaw> Ctx<'_, L> {
         let mut touch = [0usize; SWEEP_BLOCK + 3];
         let mut apart = [0usize; SWEEP_BLOCK];
         let mut queued = 0;
-        // SAFETY (the unchecked pair reads below): the slots lie in `slot..end`, within the pairs.
-        assert!(end <= self.pairs.len());
+        // SAFETY (the unchecked pair reads below): the slots lie in `slot..end`, within the pairs
+        // (`own` above is that range, sliced with a check).
         let pair = |s: usize| unsafe { *self.pairs.get_unchecked(s) };
         while slot < end || queued > 0 {
             let stop = (slot + SWEEP_BLOCK - queued).min(end);
