@@ -555,11 +555,31 @@ impl Grid {
         })
     }
 
+    /// For grains in cell order (grain `k` is member `k`), the indices `j > i` of the 27 cells
+    /// around cell `c` of grain `i`, as ranges in increasing order: the rest of `i`'s own row of
+    /// three cells, the row after it in `y`, and the three rows of the layer after it in `z`. The
+    /// other rows (the layer before, the row before) come earlier in the order and hold only
+    /// indices below `i`: five ranges instead of nine rows, with no search in any.
+    fn later_ranges(&self, c: [usize; 3], i: usize) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let d = self.dims;
+        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(d[0] - 1));
+        let row = move |y: usize, z: usize| {
+            self.start[self.flat([x0, y, z])] as usize..self.start[self.flat([x1, y, z]) + 1] as usize
+        };
+        let own = i + 1..row(c[1], c[2]).end;
+        let next_row = (c[1] + 1 < d[1]).then(|| row(c[1] + 1, c[2]));
+        let next_layer = (c[2] + 1 < d[2])
+            .then(|| (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| row(y, c[2] + 1)))
+            .into_iter()
+            .flatten();
+        std::iter::once(own).chain(next_row).chain(next_layer)
+    }
+
     /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted.
     fn pairs(&self, particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
         let n = particles.len();
         // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] sorts by this grid) are
-        // listed in increasing order.
+        // their own members: `members[k] = k`.
         let in_cell_order = self.members.windows(2).all(|w| w[0] < w[1]);
         // Per chunk of grains in parallel, each grain's partners in increasing order, then the
         // chunks concatenated in grain order: sorted pairs, the same on any number of threads.
@@ -571,23 +591,22 @@ impl Grid {
                     let first = out.len();
                     let pi = particles.position[i];
                     let ri = particles.radius[i];
-                    for row in self.rows(self.cell_of(&pi)) {
-                        // In cell order the row is in increasing order: skip the members up to
-                        // `i` at once rather than test each (a test the branch predictor cannot
-                        // learn when the grains are not sorted).
-                        let row = if in_cell_order { &row[row.partition_point(|&j| j as usize <= i)..] } else { row };
-                        for &j in row {
-                            let j = j as usize;
-                            if !in_cell_order && j <= i {
-                                continue;
-                            }
-                            let cut = ri + particles.radius[j] + skin;
-                            if (particles.position[j] - pi).norm_squared() < cut * cut {
-                                out.push([i as u32, j as u32]);
-                            }
+                    let mut test = |j: usize| {
+                        let cut = ri + particles.radius[j] + skin;
+                        if (particles.position[j] - pi).norm_squared() < cut * cut {
+                            out.push([i as u32, j as u32]);
                         }
+                    };
+                    let c = self.cell_of(&pi);
+                    if in_cell_order {
+                        self.later_ranges(c, i).for_each(|range| range.for_each(&mut test));
+                    } else {
+                        for row in self.rows(c) {
+                            row.iter().map(|&j| j as usize).filter(|&j| j > i).for_each(&mut test);
+                        }
+                        out[first..].sort_unstable_by_key(|p| p[1]);
                     }
-                    out[first..].sort_unstable_by_key(|p| p[1]);
+                    debug_assert!(out[first..].windows(2).all(|w| w[0][1] < w[1][1]), "grain {i}'s partners in order");
                 }
                 out
             })
