@@ -7,7 +7,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use sablier::contact::{ContactGeometry, ContactLaw, LiggghtsHertzHistory, TangentialHistory, ThesisContact};
 
 use sablier::integrate::Integrator;
-use sablier::neighbour::build_pairs;
+use sablier::neighbour::{NeighbourList, build_pairs};
 use sablier::testing::packed_box;
 use sablier::{Vec3, World};
 use std::hint::black_box;
@@ -61,6 +61,11 @@ fn neighbour_build(c: &mut Criterion) {
         let (p, _) = packed_box(n, 1);
         group.throughput(Throughput::Elements(n as u64));
         group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
+        // The grains sorted by the search's cells, as every scene run keeps them: the search's
+        // path for grains in cell order.
+        let mut sorted = p.clone();
+        NeighbourList::new(1e-3).rebuild_sorted(&mut sorted, &[]);
+        group.bench_with_input(BenchmarkId::new("sorted", n), &sorted, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
     }
     group.finish();
 }
