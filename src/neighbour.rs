@@ -541,35 +541,34 @@ impl Grid {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
+    /// The positions in `members` of the row of (up to) three cells around cell `c` along x, at
+    /// `y` and `z`: the cells of a row are consecutive in the order, so the row is one range.
+    fn row(&self, c: [usize; 3], y: usize, z: usize) -> std::ops::Range<usize> {
+        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(self.dims[0] - 1));
+        self.start[self.flat([x0, y, z])] as usize..self.start[self.flat([x1, y, z]) + 1] as usize
+    }
+
     /// The grains of the rows of three cells around cell `c` (nine rows, each in increasing
     /// order): every grain of the 27 cells around it.
     fn rows(&self, c: [usize; 3]) -> impl Iterator<Item = &[u32]> {
         let d = self.dims;
-        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(d[0] - 1));
         (c[2].saturating_sub(1)..=(c[2] + 1).min(d[2] - 1)).flat_map(move |z| {
-            (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| {
-                // The three cells x0..=x1 of a row are consecutive in `members`.
-                &self.members
-                    [self.start[self.flat([x0, y, z])] as usize..self.start[self.flat([x1, y, z]) + 1] as usize]
-            })
+            (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| &self.members[self.row(c, y, z)])
         })
     }
 
-    /// For grains in cell order (grain `k` is member `k`), the indices `j > i` of the 27 cells
-    /// around cell `c` of grain `i`, as ranges in increasing order: the rest of `i`'s own row of
-    /// three cells, the row after it in `y`, and the three rows of the layer after it in `z`. The
-    /// other rows (the layer before, the row before) come earlier in the order and hold only
-    /// indices below `i`: five ranges instead of nine rows, with no search in any.
+    /// For grains in cell order (grain `k` is member `k`, so a row's positions are its grains),
+    /// the indices `j > i` of the 27 cells around cell `c` of grain `i`, as ranges in increasing
+    /// order: the rest of `i`'s own row of three cells, the row after it in `y`, and the three rows
+    /// of the layer after it in `z`. The other rows (the layer before, the row before) come earlier
+    /// in the order and hold only indices below `i`: five ranges instead of nine rows, with no
+    /// search in any.
     fn later_ranges(&self, c: [usize; 3], i: usize) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
         let d = self.dims;
-        let (x0, x1) = (c[0].saturating_sub(1), (c[0] + 1).min(d[0] - 1));
-        let row = move |y: usize, z: usize| {
-            self.start[self.flat([x0, y, z])] as usize..self.start[self.flat([x1, y, z]) + 1] as usize
-        };
-        let own = i + 1..row(c[1], c[2]).end;
-        let next_row = (c[1] + 1 < d[1]).then(|| row(c[1] + 1, c[2]));
+        let own = i + 1..self.row(c, c[1], c[2]).end;
+        let next_row = (c[1] + 1 < d[1]).then(|| self.row(c, c[1] + 1, c[2]));
         let next_layer = (c[2] + 1 < d[2])
-            .then(|| (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| row(y, c[2] + 1)))
+            .then(|| (c[1].saturating_sub(1)..=(c[1] + 1).min(d[1] - 1)).map(move |y| self.row(c, y, c[2] + 1)))
             .into_iter()
             .flatten();
         std::iter::once(own).chain(next_row).chain(next_layer)
