@@ -598,7 +598,24 @@ impl Grid {
                     };
                     let c = self.cell_of(&pi);
                     if in_cell_order {
-                        self.later_ranges(c, i).for_each(|range| range.for_each(&mut test));
+                        // Every candidate written, the length moved on only for a hit: no branch
+                        // on the test, whose outcome (most candidates miss) the processor cannot guess.
+                        for range in self.later_ranges(c, i) {
+                            out.reserve(range.len());
+                            let mut len = out.len();
+                            let spare = out.spare_capacity_mut().as_mut_ptr();
+                            for j in range {
+                                let cut = ri + particles.radius[j] + skin;
+                                let hit = (particles.position[j] - pi).norm_squared() < cut * cut;
+                                // SAFETY: `len - out.len()` stays below the `range.len()` reserved.
+                                unsafe {
+                                    spare.add(len - out.len()).write(std::mem::MaybeUninit::new([i as u32, j as u32]))
+                                };
+                                len += hit as usize;
+                            }
+                            // SAFETY: the first `len` elements are written.
+                            unsafe { out.set_len(len) };
+                        }
                     } else {
                         for row in self.rows(c) {
                             row.iter().map(|&j| j as usize).filter(|&j| j > i).for_each(&mut test);
