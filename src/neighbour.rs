@@ -382,11 +382,12 @@ impl NeighbourList {
             g.start == fresh.start && g.members == fresh.members && g.cell == fresh.cell
         }));
         let grid = grid.or_else(|| Grid::new(particles, self.skin));
-        self.pairs = grid.as_ref().map_or_else(Vec::new, |g| g.pairs(particles, self.skin));
-        if !self.group.is_empty() {
-            let group = &self.group;
-            self.pairs.retain(|p| group[p[0] as usize] != group[p[1] as usize]);
-        }
+        let group = &self.group;
+        let lists = grid.as_ref().map(|g| match group.is_empty() {
+            true => g.lists(particles, self.skin, None::<fn(usize, usize) -> bool>),
+            false => g.lists(particles, self.skin, Some(|i: usize, j: usize| group[i] != group[j])),
+        });
+        (self.pairs, self.pair_start) = lists.unwrap_or_else(|| (Vec::new(), vec![0; n + 1]));
         self.pair_history.clear();
         if self.keep_history {
             self.pair_history = match &carry {
@@ -443,8 +444,14 @@ impl NeighbourList {
         // The incidence lists of the old slots are stale: built again when asked for.
         self.incidence_start.clear();
         self.incidence.clear();
-        self.pair_start.clear();
-        self.ensure_pair_start(n);
+        debug_assert!(
+            self.pair_start == {
+                let mut fresh = NeighbourList::new(self.skin);
+                fresh.pairs = self.pairs.clone();
+                fresh.ensure_pair_start(n);
+                fresh.pair_start
+            }
+        );
         self.slabs.clear();
         self.ensure_slabs(n);
         self.reference = particles.position.clone();
@@ -459,7 +466,28 @@ const PAR_MIN: usize = 512;
 
 /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted, by cell binning.
 pub fn build_pairs(particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
-    Grid::new(particles, skin).map_or_else(Vec::new, |g| g.pairs(particles, skin))
+    Grid::new(particles, skin).map_or_else(Vec::new, |g| g.lists(particles, skin, None::<fn(usize, usize) -> bool>).0)
+}
+
+/// The parts in one vector, in order, copied in parallel.
+fn concat<T: Copy + Send + Sync>(parts: &[&[T]]) -> Vec<T> {
+    let total = parts.iter().map(|p| p.len()).sum();
+    let mut out = Vec::with_capacity(total);
+    let mut rest = &mut out.spare_capacity_mut()[..total];
+    let mut pieces = Vec::with_capacity(parts.len());
+    for p in parts {
+        let (piece, tail) = rest.split_at_mut(p.len());
+        pieces.push(piece);
+        rest = tail;
+    }
+    pieces.into_par_iter().zip(parts.par_iter()).for_each(|(piece, p)| {
+        piece.iter_mut().zip(p.iter()).for_each(|(d, &x)| {
+            d.write(x);
+        });
+    });
+    // SAFETY: the pieces cover the first `total` elements, and each was written.
+    unsafe { out.set_len(total) };
+    out
 }
 
 /// The grains binned in cubic cells of side at least `2 R_max + skin` over their bounding box:
@@ -574,28 +602,33 @@ impl Grid {
         std::iter::once(own).chain(next_row).chain(next_layer)
     }
 
-    /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin`, sorted.
-    fn pairs(&self, particles: &Particles, skin: f64) -> Vec<[u32; 2]> {
+    /// All pairs `i < j` with `|r_i − r_j| < R_i + R_j + skin` (those that `keep(i, j)` when
+    /// given), sorted, and the first slot of each grain ([`NeighbourList::pair_start`], `n + 1`
+    /// entries).
+    fn lists<K: Fn(usize, usize) -> bool + Sync>(
+        &self,
+        particles: &Particles,
+        skin: f64,
+        keep: Option<K>,
+    ) -> (Vec<[u32; 2]>, Vec<u32>) {
         let n = particles.len();
         // Grains sorted by these cells ([`NeighbourList::rebuild_sorted`] sorts by this grid) are
         // their own members: `members[k] = k`.
         let in_cell_order = self.members.windows(2).all(|w| w[0] < w[1]);
-        // Per chunk of grains in parallel, each grain's partners in increasing order, then the
-        // chunks concatenated in grain order: sorted pairs, the same on any number of threads.
-        let per_chunk: Vec<Vec<[u32; 2]>> = (0..n.div_ceil(PAR_MIN))
+        // Per chunk of grains in parallel, each grain's partners in increasing order (and the
+        // grain's first slot in the chunk), then the chunks put together in grain order: sorted
+        // pairs, the same on any number of threads.
+        let per_chunk: Vec<(Vec<[u32; 2]>, Vec<u32>)> = (0..n.div_ceil(PAR_MIN))
             .into_par_iter()
             .map(|chunk| {
-                let mut out = Vec::new();
-                for i in chunk * PAR_MIN..((chunk + 1) * PAR_MIN).min(n) {
+                let grains = chunk * PAR_MIN..((chunk + 1) * PAR_MIN).min(n);
+                let mut out = Vec::with_capacity(8 * grains.len());
+                let mut first_slot = Vec::with_capacity(grains.len());
+                for i in grains {
                     let first = out.len();
+                    first_slot.push(first as u32);
                     let pi = particles.position[i];
                     let ri = particles.radius[i];
-                    let mut test = |j: usize| {
-                        let cut = ri + particles.radius[j] + skin;
-                        if (particles.position[j] - pi).norm_squared() < cut * cut {
-                            out.push([i as u32, j as u32]);
-                        }
-                    };
                     let c = self.cell_of(&pi);
                     if in_cell_order {
                         // Every candidate written, the length moved on only for a hit: no branch
@@ -618,18 +651,45 @@ impl Grid {
                         }
                     } else {
                         for row in self.rows(c) {
-                            row.iter().map(|&j| j as usize).filter(|&j| j > i).for_each(&mut test);
+                            for j in row.iter().map(|&j| j as usize).filter(|&j| j > i) {
+                                let cut = ri + particles.radius[j] + skin;
+                                if (particles.position[j] - pi).norm_squared() < cut * cut {
+                                    out.push([i as u32, j as u32]);
+                                }
+                            }
                         }
                         out[first..].sort_unstable_by_key(|p| p[1]);
                     }
+                    if let Some(keep) = &keep {
+                        let mut kept = first;
+                        for k in first..out.len() {
+                            if keep(i, out[k][1] as usize) {
+                                out[kept] = out[k];
+                                kept += 1;
+                            }
+                        }
+                        out.truncate(kept);
+                    }
                     debug_assert!(out[first..].windows(2).all(|w| w[0][1] < w[1][1]), "grain {i}'s partners in order");
                 }
-                out
+                (out, first_slot)
             })
             .collect();
-        let mut pairs = Vec::with_capacity(per_chunk.iter().map(Vec::len).sum());
-        per_chunk.iter().for_each(|c| pairs.extend_from_slice(c));
-        pairs
+        let pairs = concat(&per_chunk.iter().map(|c| &c.0[..]).collect::<Vec<_>>());
+        let mut start = vec![0u32; n + 1];
+        start[n] = pairs.len() as u32;
+        let mut offset = 0u32;
+        let offsets: Vec<u32> = per_chunk
+            .iter()
+            .map(|c| {
+                offset += c.0.len() as u32;
+                offset - c.0.len() as u32
+            })
+            .collect();
+        start[..n].par_chunks_mut(PAR_MIN).zip(per_chunk.par_iter().zip(offsets)).for_each(|(s, (c, o))| {
+            s.iter_mut().zip(&c.1).for_each(|(s, &f)| *s = o + f);
+        });
+        (pairs, start)
     }
 }
 
