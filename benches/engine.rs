@@ -6,6 +6,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use sablier::contact::{ContactGeometry, ContactLaw, LiggghtsHertzHistory, TangentialHistory, ThesisContact};
 
+use rand::{Rng, SeedableRng};
 use sablier::integrate::Integrator;
 use sablier::neighbour::{NeighbourList, build_pairs};
 use sablier::testing::packed_box;
@@ -66,6 +67,19 @@ fn neighbour_build(c: &mut Criterion) {
         let mut sorted = p.clone();
         NeighbourList::new(1e-3).rebuild_sorted(&mut sorted, &[]);
         group.bench_with_input(BenchmarkId::new("sorted", n), &sorted, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
+        // The lattice's regular pattern of hits and misses is one a branch predictor learns; a
+        // settled hopper's is not. Each grain moved by up to ±0.25 R (1.25 mm) along each axis
+        // (about the spread of the neighbour distances of a random packing around the cut-off),
+        // then sorted: the search as a scene run meets it.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut random = p.clone();
+        for x in random.position.iter_mut() {
+            *x += Vec3::from_fn(|_, _| 1.25e-3 * (2.0 * rng.r#gen::<f64>() - 1.0));
+        }
+        NeighbourList::new(1e-3).rebuild_sorted(&mut random, &[]);
+        group.bench_with_input(BenchmarkId::new("jittered_sorted", n), &random, |b, p| {
+            b.iter(|| build_pairs(p, 1e-3).len())
+        });
     }
     group.finish();
 }
