@@ -635,19 +635,17 @@ impl Grid {
                         // on the test, whose outcome (most candidates miss) the processor cannot guess.
                         for range in self.later_ranges(c, i) {
                             out.reserve(range.len());
-                            let mut len = out.len();
                             let spare = out.spare_capacity_mut().as_mut_ptr();
+                            let mut hits = 0;
                             for j in range {
                                 let cut = ri + particles.radius[j] + skin;
                                 let hit = (particles.position[j] - pi).norm_squared() < cut * cut;
-                                // SAFETY: `len - out.len()` stays below the `range.len()` reserved.
-                                unsafe {
-                                    spare.add(len - out.len()).write(std::mem::MaybeUninit::new([i as u32, j as u32]))
-                                };
-                                len += hit as usize;
+                                // SAFETY: `hits` stays below the `range.len()` reserved.
+                                unsafe { spare.add(hits).write(std::mem::MaybeUninit::new([i as u32, j as u32])) };
+                                hits += hit as usize;
                             }
-                            // SAFETY: the first `len` elements are written.
-                            unsafe { out.set_len(len) };
+                            // SAFETY: the `hits` elements after the old length are written.
+                            unsafe { out.set_len(out.len() + hits) };
                         }
                     } else {
                         for row in self.rows(c) {
@@ -678,12 +676,13 @@ impl Grid {
         let pairs = concat(&per_chunk.iter().map(|c| &c.0[..]).collect::<Vec<_>>());
         let mut start = vec![0u32; n + 1];
         start[n] = pairs.len() as u32;
-        let mut offset = 0u32;
+        // Each chunk's first slot in `pairs`.
         let offsets: Vec<u32> = per_chunk
             .iter()
-            .map(|c| {
-                offset += c.0.len() as u32;
-                offset - c.0.len() as u32
+            .scan(0u32, |next, c| {
+                let first = *next;
+                *next += c.0.len() as u32;
+                Some(first)
             })
             .collect();
         start[..n].par_chunks_mut(PAR_MIN).zip(per_chunk.par_iter().zip(offsets)).for_each(|(s, (c, o))| {
