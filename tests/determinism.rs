@@ -87,9 +87,11 @@ fn runs_stepped_to_their_next_bookkeeping_match_single_steps() {
 
 /// The force evaluation runs in slabs of at least 1,024 grains (even slabs in parallel, then odd
 /// ones): the scenes above fit in one slab. A packed box of 6,000 grains (FCC, all in contact,
-/// walls, friction) has several slabs per colour, so 2 and 3 threads really run slabs at once.
+/// walls, friction) has several slabs per colour, so 2 and 3 threads really run slabs at once, and 8
+/// threads have fewer slabs than threads per colour (some home ranges empty, every slab a task
+/// another thread may take), as on a many-core machine.
 #[test]
-fn several_slabs_give_the_same_bits_on_one_two_and_three_threads() {
+fn several_slabs_give_the_same_bits_on_one_to_eight_threads() {
     use sablier::contact::ThesisContact;
     use sablier::integrate::Integrator;
     use sablier::{Vec3, World};
@@ -109,6 +111,8 @@ fn several_slabs_give_the_same_bits_on_one_two_and_three_threads() {
     assert!(slabs >= 4, "the test needs two slabs per colour at least: {slabs}");
     assert!(one == run(2).0, "2 threads differ from 1");
     assert!(one == run(3).0, "3 threads differ from 1");
+    assert!(slabs < 16, "8 threads should outnumber the slabs of a colour: {slabs} slabs");
+    assert!(one == run(8).0, "8 threads differ from 1");
 }
 
 /// `run_steps` does the first half of each next step on a slab's grains right after their second
