@@ -15,9 +15,15 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Throughput used by `sablier check` to estimate run times (grain-steps per second): measured with
-/// the thesis law on the 2-core development machine, 2026-12-12 (docs/performance.md).
-const REFERENCE_THROUGHPUT: f64 = 3.0e6;
+/// Throughput used by `sablier check` to estimate the run time of a sphere scene (sphere-steps
+/// per second, 2 threads): whole runs on the 2-core Intel Xeon VM, 2026-12-15, were at 1.60-1.67e7
+/// (the built-in hopper with Gear-5, the thesis D = 8R case with Verlet; docs/performance.md).
+const REFERENCE_THROUGHPUT: f64 = 1.6e7;
+
+/// The same for clump scenes (member-sphere-steps per second, 2 threads): `scenes/dimer_hopper.toml`
+/// with 0.3 s of discharge ran at 7.8e6 on that machine that day; the clump step runs its passes
+/// one parallel loop after the other, and scales worse than the spheres' fused step.
+const REFERENCE_THROUGHPUT_CLUMPS: f64 = 7.8e6;
 
 #[derive(Parser)]
 #[command(name = "sablier", version, about = "DEM simulation of granular flow out of hoppers and silos")]
@@ -273,14 +279,15 @@ fn check(scene: &Scene) -> Result<i32, Error> {
     // The cost is per contact sphere: a clump counts its members.
     let spheres = scene.clump_template().map_or(1, |t| t.radii.len());
     let grain_steps = steps * (scene.grains.count * spheres) as f64;
+    let rate = if scene.clump_template().is_some() { REFERENCE_THROUGHPUT_CLUMPS } else { REFERENCE_THROUGHPUT };
     let snaps = if scene.output.snapshot_interval > 0.0 { time / scene.output.snapshot_interval } else { 0.0 };
     println!(
         "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} sphere-steps, about {:.0} s on 2 cores \
-         at {REFERENCE_THROUGHPUT:.1e} sphere-steps/s; snapshots about {:.0} MB",
+         at {rate:.1e} sphere-steps/s; snapshots about {:.0} MB",
         time,
         steps,
         grain_steps,
-        grain_steps / REFERENCE_THROUGHPUT,
+        grain_steps / rate,
         snaps * scene.grains.count as f64 * 92.0 / 1e6
     );
     Ok(0)
