@@ -277,9 +277,11 @@ fn check(scene: &Scene) -> Result<i32, Error> {
     let time = scene.fill.settle_max_time + scene.discharge.duration;
     let steps = time / dt;
     // The cost is per contact sphere: a clump counts its members.
-    let spheres = scene.clump_template().map_or(1, |t| t.radii.len());
+    let (spheres, rate) = match scene.clump_template() {
+        Some(t) => (t.radii.len(), REFERENCE_THROUGHPUT_CLUMPS),
+        None => (1, REFERENCE_THROUGHPUT),
+    };
     let grain_steps = steps * (scene.grains.count * spheres) as f64;
-    let rate = if scene.clump_template().is_some() { REFERENCE_THROUGHPUT_CLUMPS } else { REFERENCE_THROUGHPUT };
     let snaps = if scene.output.snapshot_interval > 0.0 { time / scene.output.snapshot_interval } else { 0.0 };
     println!(
         "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} sphere-steps, about {:.0} s on 2 cores \
