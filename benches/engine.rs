@@ -61,25 +61,27 @@ fn neighbour_build(c: &mut Criterion) {
     for n in [2_000usize, 20_000] {
         let (p, _) = packed_box(n, 1);
         group.throughput(Throughput::Elements(n as u64));
-        group.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
+        let mut bench = |id: BenchmarkId, p: &sablier::Particles| {
+            group.bench_with_input(id, p, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
+        };
         // The grains sorted by the search's cells, as every scene run keeps them: the search's
         // path for grains in cell order.
-        let mut sorted = p.clone();
-        NeighbourList::new(1e-3).rebuild_sorted(&mut sorted, &[]);
-        group.bench_with_input(BenchmarkId::new("sorted", n), &sorted, |b, p| b.iter(|| build_pairs(p, 1e-3).len()));
+        let sorted = |mut p: sablier::Particles| {
+            NeighbourList::new(1e-3).rebuild_sorted(&mut p, &[]);
+            p
+        };
+        bench(BenchmarkId::from_parameter(n), &p);
+        bench(BenchmarkId::new("sorted", n), &sorted(p.clone()));
         // The lattice's regular pattern of hits and misses is one a branch predictor learns; a
         // settled hopper's is not. Each grain moved by up to ±0.25 R (1.25 mm) along each axis
         // (about the spread of the neighbour distances of a random packing around the cut-off),
         // then sorted: the search as a scene run meets it.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut random = p.clone();
-        for x in random.position.iter_mut() {
+        let mut jittered = p.clone();
+        for x in jittered.position.iter_mut() {
             *x += Vec3::from_fn(|_, _| 1.25e-3 * (2.0 * rng.r#gen::<f64>() - 1.0));
         }
-        NeighbourList::new(1e-3).rebuild_sorted(&mut random, &[]);
-        group.bench_with_input(BenchmarkId::new("jittered_sorted", n), &random, |b, p| {
-            b.iter(|| build_pairs(p, 1e-3).len())
-        });
+        bench(BenchmarkId::new("jittered_sorted", n), &sorted(jittered));
     }
     group.finish();
 }
