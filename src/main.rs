@@ -11,9 +11,14 @@ use sablier::run::{Phase, Run};
 use sablier::scene::{Law, Scene};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+mod cli;
+
+/// Set by Ctrl-C (the handler is installed once per process): the running case writes its
+/// checkpoint and stops, and a study stops after it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Throughput used by `sablier check` to estimate the run time of a sphere scene (sphere-steps
 /// per second, 2 threads): whole runs on the 2-core Intel Xeon VM, 2026-12-15, were at 1.60-1.67e7
@@ -69,6 +74,14 @@ enum Command {
     Analyze {
         /// The run folder.
         run: PathBuf,
+        /// Only the factor table of the I_LMF study (analysis/factors.csv): I_LMF in the lower and
+        /// upper halves of the fit range, four I_MF definitions, n_c, n_w and the rate, for four
+        /// window placements, over the first SPAN seconds of the steady window and over all of it.
+        #[arg(long)]
+        factors: bool,
+        /// The shorter averaging time of the factor table (s).
+        #[arg(long, default_value_t = 2.0, requires = "factors")]
+        span: f64,
     },
     /// Cross-validation against a peer code: `sablier validate liggghts collisions [--live]`.
     Validate {
@@ -94,6 +107,32 @@ enum Command {
     Bench {
         #[command(subcommand)]
         what: BenchKind,
+    },
+    /// Studies over a matrix of runs: `sablier study thesis` runs the 14 thesis cases that are
+    /// missing (resuming interrupted ones, skipping finished ones) and analyses each.
+    Study {
+        /// The study: `thesis`, or `factors RUN...` (the factor tables of runs side by side).
+        study: String,
+        /// For `factors`: the run folders.
+        runs: Vec<PathBuf>,
+        /// The folder of the thesis scenes.
+        #[arg(long, default_value = "scenes/thesis")]
+        scenes: PathBuf,
+        /// The folder of the runs (one per case); for `factors`, the folder of the page.
+        #[arg(long, default_value = "runs/thesis")]
+        out: PathBuf,
+        /// Only these cases (repeatable), e.g. `--only d8r_theta60_kt100`.
+        #[arg(long)]
+        only: Vec<String>,
+        /// Print each case's status and stop.
+        #[arg(long)]
+        plan: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Validate a scene, print the time-step advice and the estimated cost; run nothing.
     Check {
@@ -201,7 +240,8 @@ fn main() {
             BenchKind::Liggghts { grains, steps, rounds } => bench_liggghts(grains, steps, rounds),
             BenchKind::Skip { grains, steps } => bench_skip(grains, steps),
         },
-        Command::Analyze { run } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
+        Command::Analyze { run, factors: true, span } => analyze_factors(&run, span),
+        Command::Analyze { run, factors: false, .. } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
             println!(
                 "{} snapshots ({:.3}-{:.3} s): v_c exponent {}, v_w exponent {}, I_LMF {:.3}-{:.3}, I_MF {:.3}, α plateau {:.2}, \
                  pooled force tail {:?}",
@@ -221,6 +261,13 @@ fn main() {
         }),
         Command::Validate { code, case, live, store, reuse } => validate(&code, &case, live, store, reuse),
         Command::Check { scene, sets } => load(scene.as_deref(), &sets).and_then(|s| check(&s)),
+        Command::Study { study, runs, scenes, out, only, plan, threads, quiet } => match study.as_str() {
+            "thesis" if runs.is_empty() => {
+                set_threads(threads).and_then(|()| cli::study::thesis(&scenes, &out, &only, plan, quiet))
+            }
+            "factors" => cli::study::factors(&runs, &out),
+            other => Err(Error::invalid("study", other, "`thesis` (no run folders) or `factors RUN...`")),
+        },
     };
     match result {
         Ok(code) => std::process::exit(code),
@@ -229,6 +276,65 @@ fn main() {
             std::process::exit(1);
         }
     }
+}
+
+/// `sablier analyze RUN --factors`: the factor table, printed and written to analysis/factors.csv.
+fn analyze_factors(run: &Path, span: f64) -> Result<i32, Error> {
+    if !(span > 0.0 && span.is_finite()) {
+        return Err(Error::invalid("--span", span, "a finite time > 0 s"));
+    }
+    let o = sablier::analyze::Options::default();
+    let rows = sablier::analyze::factors::factors(
+        run,
+        &[span, f64::INFINITY],
+        o.profile_window,
+        o.profile_step,
+        o.field_cell,
+    )?;
+    let pm = |v: sablier::analyze::factors::Value| format!("{:.3}±{:.3}", v.value, v.error);
+    println!(
+        "{:<15} {:>13} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
+        "windows",
+        "time (s)",
+        "snaps",
+        "I_LMF low",
+        "I_LMF up",
+        "I_MF ρ-grn",
+        "I_MF ρ-win",
+        "I_MF height",
+        "I_MF <LMF>",
+        "n_c",
+        "n_w",
+        "rate kg/s"
+    );
+    for r in &rows {
+        println!(
+            "{:<15} {:>6.2}-{:<6.2} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
+            r.variant,
+            r.t_from,
+            r.t_to,
+            r.snapshots,
+            pm(r.i_lmf_lower),
+            pm(r.i_lmf_upper),
+            pm(r.i_mf_rho_grains),
+            pm(r.i_mf_rho_windows),
+            pm(r.i_mf_height),
+            pm(r.i_mf_mean_lmf),
+            pm(r.n_c),
+            pm(r.n_w),
+            pm(r.rate)
+        );
+    }
+    if let Some(r) = rows.first() {
+        println!(
+            "fit range ρ = {:.4}-{:.4} m, halves split at {:.4} m; written: {}",
+            r.rho.0,
+            r.rho.2,
+            r.rho.1,
+            run.join("analysis").join("factors.csv").display()
+        );
+    }
+    Ok(0)
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), Error> {
@@ -282,7 +388,15 @@ fn check(scene: &Scene) -> Result<i32, Error> {
         None => (1, REFERENCE_THROUGHPUT),
     };
     let grain_steps = steps * (scene.grains.count * spheres) as f64;
-    let snaps = if scene.output.snapshot_interval > 0.0 { time / scene.output.snapshot_interval } else { 0.0 };
+    let o = &scene.output;
+    let snapshot_time = if o.snapshot_settling { time } else { scene.discharge.duration };
+    let snaps = if o.snapshot_interval > 0.0 { snapshot_time / o.snapshot_interval } else { 0.0 };
+    // Bytes per grain and snapshot: 11 eight-byte columns (8 without the spins), at about the
+    // compression of the thesis runs (2.0 MB per 20,000-grain file: 92 bytes with spins).
+    let per_grain = match o.snapshot_columns {
+        sablier::scene::SnapshotColumns::All => 92.0,
+        sablier::scene::SnapshotColumns::Analysis => 92.0 * 8.0 / 11.0,
+    };
     println!(
         "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} sphere-steps, about {:.0} s on 2 cores \
          at {rate:.1e} sphere-steps/s; snapshots about {:.0} MB",
@@ -290,7 +404,7 @@ fn check(scene: &Scene) -> Result<i32, Error> {
         steps,
         grain_steps,
         grain_steps / rate,
-        snaps * scene.grains.count as f64 * 92.0 / 1e6
+        snaps * scene.grains.count as f64 * per_grain / 1e6
     );
     Ok(0)
 }
@@ -1057,12 +1171,12 @@ fn drive<L: ContactLaw + LawTag>(
     quiet: bool,
     log: &mut String,
 ) -> Result<i32, Error> {
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed (tests call drive once per process): ignore that.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
+    static HANDLER: std::sync::Once = std::sync::Once::new();
+    // One handler per process, for every run it drives (a study drives several).
+    HANDLER.call_once(|| {
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    });
+    let interrupted = &INTERRUPTED;
     let dir = writer.dir.clone();
     let s = &run.scene;
     let head = format!(

@@ -95,7 +95,8 @@ fn steps_of(interval: f64, dt: f64) -> u64 {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(bound = "L: ContactLaw")]
 pub struct Run<L: ContactLaw> {
-    /// The scene, as validated.
+    /// The scene, as validated (serialised as its TOML text, [`crate::scene::as_toml`]).
+    #[serde(with = "crate::scene::as_toml")]
     pub scene: Scene,
     /// Its container.
     pub container: Container,
@@ -284,7 +285,8 @@ impl<L: ContactLaw> Run<L> {
                 due.checkpoint = true;
             }
         }
-        due.snapshot = hits(self.every.snapshot);
+        due.snapshot =
+            hits(self.every.snapshot) && (self.scene.output.snapshot_settling || self.phase != Phase::Settling);
         due.vtk = hits(self.every.vtk);
         due.checkpoint |= hits(self.every.checkpoint);
         if due.snapshot {
@@ -356,7 +358,15 @@ impl<L: ContactLaw> Run<L> {
         }
         if self.scene.discharge.reinsert {
             let gap = 0.05 * self.scene.grains.radius;
-            let placed = reinsert::reinsert(p, &fallen, &self.container, gap, self.world.gravity, &mut self.rng);
+            let placed = reinsert::reinsert(
+                p,
+                &fallen,
+                &self.container,
+                gap,
+                self.world.gravity,
+                self.scene.discharge.reinsert_at,
+                &mut self.rng,
+            );
             self.reinsert_failures += (fallen.len() - placed.len()) as u64;
             let counter = self.outflow.as_mut().expect("counter");
             for &k in &placed {

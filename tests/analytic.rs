@@ -70,7 +70,14 @@ fn hertz_duration_constant() {
 fn viscoelastic_restitution_follows_pade_fit() {
     let law = ThesisContact {
         damping: 1e-4,
-        tangential: CundallStrackLuding { mu_static: 0.0, mu_dynamic: 0.0, stiffness: 1.0, damping: 0.0 },
+        tangential: CundallStrackLuding {
+            mu_static: 0.0,
+            mu_dynamic: 0.0,
+            stiffness: 1.0,
+            damping: 0.0,
+            slip: sablier::contact::SlipRule::Hysteresis,
+            rotation: sablier::contact::SpringRotation::KeepLength,
+        },
         ..ThesisContact::THESIS
     };
     let (r_eff, m_eff) = (0.5 * R, 0.5 * mass(R));

@@ -65,3 +65,28 @@ fn analyze_small_stored_run() {
     );
     insta::assert_snapshot!(text);
 }
+
+/// The factor table on the stored run: four window placements over two spans (the 0.2 s run is
+/// shorter than the 2 s span, so both spans hold every snapshot), written to factors.csv; its
+/// `today` row reports the I_MF of `analyze` (the same windows and range), and every value is
+/// finite with a finite error.
+#[test]
+fn factor_table_of_the_small_stored_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("small_run");
+    copy_dir(std::path::Path::new("tests/data/small_run"), &run);
+    let s = analyze(&run, &Options::default()).unwrap();
+    let o = Options::default();
+    let rows =
+        sablier::analyze::factors::factors(&run, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)
+            .unwrap();
+    assert_eq!(rows.len(), 8);
+    assert!(run.join("analysis").join("factors.csv").exists());
+    let today = rows.iter().find(|r| r.variant == "today").unwrap();
+    assert!((today.i_mf_rho_grains.value - s.i_mf).abs() < 1e-12, "{} {}", today.i_mf_rho_grains.value, s.i_mf);
+    for r in &rows {
+        for v in [r.i_lmf_lower, r.i_lmf_upper, r.i_mf_rho_grains, r.i_mf_rho_windows, r.i_mf_height, r.n_c, r.n_w] {
+            assert!(v.value.is_finite() && v.error.is_finite(), "{}: {v:?}", r.variant);
+        }
+    }
+}

@@ -18,7 +18,14 @@ const GEAR: Integrator = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT)
 fn smooth_law() -> ThesisContact {
     ThesisContact {
         damping: 1e-4,
-        tangential: CundallStrackLuding { mu_static: 0.0, mu_dynamic: 0.0, stiffness: 1.0, damping: 0.0 },
+        tangential: CundallStrackLuding {
+            mu_static: 0.0,
+            mu_dynamic: 0.0,
+            stiffness: 1.0,
+            damping: 0.0,
+            slip: sablier::contact::SlipRule::Hysteresis,
+            rotation: sablier::contact::SpringRotation::KeepLength,
+        },
         ..ThesisContact::THESIS
     }
 }
@@ -259,7 +266,7 @@ fn clump_outputs_show_members_and_orientation() {
         .unwrap();
     let vtp = sablier::io::vtk::members_vtp(w.clumps.as_ref().unwrap());
     assert!(vtp.contains("NumberOfPoints=\"12\""), "three members for each of four trimers");
-    let columns = sablier::io::snapshot::grains(&w.particles);
+    let columns = sablier::io::snapshot::grains(&w.particles, true);
     let names: Vec<&str> = columns
         .iter()
         .map(|c| match c {

@@ -15,7 +15,14 @@ use sablier::{Particles, Vec3, World};
 const GEAR: Integrator = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT);
 /// The thesis model with the stiff spring of thesis section 5.3, so friction matters in the tests.
 const STIFF: ThesisContact = ThesisContact {
-    tangential: CundallStrackLuding { mu_static: 0.8, mu_dynamic: 0.6, stiffness: 1e5, damping: 0.1 },
+    tangential: CundallStrackLuding {
+        mu_static: 0.8,
+        mu_dynamic: 0.6,
+        stiffness: 1e5,
+        damping: 0.1,
+        slip: sablier::contact::SlipRule::Hysteresis,
+        rotation: sablier::contact::SpringRotation::KeepLength,
+    },
     ..ThesisContact::THESIS
 };
 
@@ -500,7 +507,8 @@ proptest! {
     /// The pair kernels over four lanes give, lane by lane, the same bits as over one `f64` (so a
     /// contact's result does not depend on the group it falls in), and equal the scalar law
     /// `force` to rounding (1e-12 of the force scale: a different order of a few products), for
-    /// the thesis and the LIGGGHTS laws, sticking and sliding, fresh and loaded springs.
+    /// the thesis law (every reading of its friction switch and spring rotation) and the LIGGGHTS
+    /// law, sticking and sliding, fresh and loaded springs.
     #[test]
     fn lane_kernels_match_one_lane_and_the_scalar_law(
         seeds in proptest::collection::vec((1e-9f64..1e-4, -2.0f64..2.0, vec3(1.0), vec3(2e-4), any::<bool>()), 4),
@@ -558,6 +566,13 @@ proptest! {
             .collect();
         check(ThesisContact::THESIS, &cases)?;
         check(STIFF, &cases)?;
+        // Every reading of eq. 4.18's switch and of the spring's rotation.
+        use sablier::contact::{SlipRule, SpringRotation};
+        for slip in [SlipRule::Hysteresis, SlipRule::ResetToDynamic, SlipRule::CapAtStatic] {
+            for rotation in [SpringRotation::KeepLength, SpringRotation::Project] {
+                check(ThesisContact { tangential: CundallStrackLuding { slip, rotation, ..STIFF.tangential }, ..STIFF }, &cases)?;
+            }
+        }
         check(LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6), &cases)?;
     }
 }

@@ -8,7 +8,7 @@ use sablier::run::{Phase, Run};
 use sablier::scene::{
     Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Law, Output, Scene, reinsert,
 };
-use sablier::{Error, Vec3};
+use sablier::{Error, Particles, Vec3};
 
 /// A small, fast scene: 150 grains dropped by random fill into a wide-orifice hopper (D = 12R),
 /// opened after 3 ms, discharging for 150 ms with reinsertion every 5 ms.
@@ -99,38 +99,98 @@ fn bad_checkpoints_are_errors() {
 }
 
 /// Reinsertion keeps the grain count, creates no overlap (brute-force check over all pairs) and puts
-/// every grain inside the container.
+/// every grain inside the container, for every placement rule; dropped grains start at least two
+/// largest radii above the packing's highest grain.
 #[test]
 fn reinsertion_keeps_count_and_creates_no_overlap() {
+    use reinsert::ReinsertAt;
     let scene = Scene {
         grains: Grains { count: 800, ..Grains::default() },
         fill: Fill { method: FillMethod::Random, ..Fill::default() },
         ..Scene::default()
     };
-    let mut run = thesis_run(scene);
-    let c: Container = run.container.clone();
-    let p = &mut run.world.particles;
-    let n = p.len();
-    // Drop 100 grains below the orifice, then reinsert them.
-    let which: Vec<usize> = (0..100).map(|k| k * 7).collect();
-    for &k in &which {
-        p.position[k] = Vec3::new(0.0, 0.0, c.z_orifice - 0.5 - k as f64 * 0.02);
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-    let placed = reinsert::reinsert(p, &which, &c, 1e-4, Vec3::new(0.0, 0.0, -10.0), &mut rng);
-    assert_eq!(placed.len(), which.len(), "every grain finds a place");
-    assert_eq!(p.len(), n);
-    for i in 0..n {
-        assert!(c.clearance(&p.position[i]) >= p.radius[i], "grain {i} crosses a wall");
-        for j in 0..i {
-            let d = (p.position[i] - p.position[j]).norm();
-            assert!(d >= p.radius[i] + p.radius[j], "grains {i} and {j} overlap after reinsertion");
+    let run0 = thesis_run(scene);
+    for at in [ReinsertAt::ColumnTop, ReinsertAt::SurfaceArea, ReinsertAt::Drop] {
+        let mut run = run0.clone();
+        let c: Container = run.container.clone();
+        let p = &mut run.world.particles;
+        let n = p.len();
+        // Drop 100 grains below the orifice, then reinsert them.
+        let which: Vec<usize> = (0..100).map(|k| k * 7).collect();
+        for &k in &which {
+            p.position[k] = Vec3::new(0.0, 0.0, c.z_orifice - 0.5 - k as f64 * 0.02);
+        }
+        let top = p.position.iter().map(|x| x.z).fold(f64::MIN, f64::max);
+        let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let placed = reinsert::reinsert(p, &which, &c, 1e-4, Vec3::new(0.0, 0.0, -10.0), at, &mut rng);
+        assert_eq!(placed.len(), which.len(), "{at:?}: every grain finds a place");
+        assert_eq!(p.len(), n);
+        for i in 0..n {
+            assert!(c.clearance(&p.position[i]) >= p.radius[i], "{at:?}: grain {i} crosses a wall");
+            for j in 0..i {
+                let d = (p.position[i] - p.position[j]).norm();
+                assert!(d >= p.radius[i] + p.radius[j], "{at:?}: grains {i} and {j} overlap after reinsertion");
+            }
+        }
+        for &k in &which {
+            assert_eq!(p.velocity[k], Vec3::zeros());
+            assert!(p.position[k].z > c.z_orifice);
+            if at == ReinsertAt::Drop {
+                assert!(p.position[k].z >= top + 2.0 * r_max - 1e-12, "{at:?}: grain {k} not dropped from above");
+            }
         }
     }
-    for &k in &which {
-        assert_eq!(p.velocity[k], Vec3::zeros());
-        assert!(p.position[k].z > c.z_orifice);
+}
+
+/// Uniform over the surface's area: on a surface that is flat for x < 0 and inclined at 30° for
+/// x > 0 (a square layer of touching grains of one size, whose roughness the two-diameter slope
+/// estimate averages out exactly), the inclined half, of the same horizontal area, receives
+/// 1/cos 30° = 1.155 times the grains of the flat half. 4,000 placements: the ratio's sampling
+/// error is about 3.4 %, so the window [1.07, 1.24] is more than 2σ on each side, and the default
+/// rule (ratio 1) falls outside it.
+#[test]
+fn surface_area_reinsertion_follows_the_slope() {
+    use reinsert::ReinsertAt;
+    let scene = Scene { geometry: Geometry { theta_deg: 60.0, ..Geometry::default() }, ..Scene::default() };
+    let c = scene.container();
+    let r = 0.005;
+    let z0 = c.z_orifice + 0.15;
+    let half = 0.6 * c.radius_at(z0);
+    let mut p = Particles::new(false);
+    let tan = 30f64.to_radians().tan();
+    let steps = (half / (2.0 * r)).floor() as i64;
+    for i in -steps..=steps {
+        for j in -steps..=steps {
+            let (x, y) = (i as f64 * 2.0 * r, j as f64 * 2.0 * r);
+            let z = z0 + if x > 0.0 { x * tan } else { 0.0 };
+            p.push_sphere(Vec3::new(x, y, z), Vec3::zeros(), Vec3::zeros(), r, 8000.0).unwrap();
+        }
     }
+    // The grain that is reinserted again and again, sent back below the orifice each time.
+    let k = p.len();
+    p.push_sphere(Vec3::new(0.0, 0.0, c.z_orifice - 0.1), Vec3::zeros(), Vec3::zeros(), r, 8000.0).unwrap();
+    let mut count = |at: ReinsertAt| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut flat, mut inclined) = (0u32, 0u32);
+        while flat + inclined < 4_000 {
+            let placed = reinsert::reinsert(&mut p, &[k], &c, 1e-4, Vec3::new(0.0, 0.0, -10.0), at, &mut rng);
+            assert_eq!(placed, vec![k]);
+            let x = p.position[k];
+            // Only the interior of the two halves, away from the kink and the layer's edges.
+            if x.y.abs() < half - 4.0 * r && x.x.abs() < half - 4.0 * r && x.x.abs() > 4.0 * r {
+                if x.x > 0.0 { inclined += 1 } else { flat += 1 }
+            }
+            p.position[k] = Vec3::new(0.0, 0.0, c.z_orifice - 0.1);
+        }
+        inclined as f64 / flat as f64
+    };
+    // The disc is drawn at the highest grain's height, wider than the layer: points off the layer
+    // land on the plate or the cone and are not counted.
+    let area = count(ReinsertAt::SurfaceArea);
+    assert!((1.07..=1.24).contains(&area), "surface_area: inclined/flat {area}");
+    let uniform = count(ReinsertAt::ColumnTop);
+    assert!((0.92..=1.08).contains(&uniform), "column_top: inclined/flat {uniform}");
 }
 
 /// In a running discharge the grain count stays constant, grains leave and come back.
@@ -340,11 +400,11 @@ fn shipped_scenes_are_valid() {
     assert!(count >= 14, "expected the thesis cases, found {count} scenes");
 }
 
-/// A checkpoint of format version 3 (the run alone, before the neighbour list's per-grain reach
-/// was saved) still reads, with half the skin for every grain until the next rebuild; version 4
-/// carries the reach; a later version is an error naming the versions read.
+/// Checkpoint format 5 stores the scene as TOML text: it reads back to the same run; formats 3 and
+/// 4 (the scene field by field) are refused with a message naming the sablier that reads them, and
+/// a later version is refused naming the version read.
 #[test]
-fn version_3_checkpoints_still_read() {
+fn older_checkpoint_formats_are_refused_by_name() {
     let mut run = thesis_run(small_scene());
     for _ in 0..2_000 {
         run.step().unwrap();
@@ -359,15 +419,18 @@ fn version_3_checkpoints_still_read() {
         bytes.extend_from_slice(payload);
         bytes
     };
-    let v3 = header(3, &bincode::serialize(&run).unwrap());
-    let AnyRun::Thesis(old) = checkpoint::from_bytes(&v3, "v3").unwrap() else { panic!("thesis") };
-    assert!(old.world.neighbours.reach().is_empty());
-    assert_eq!(old.world.particles.position, run.world.particles.position);
-    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v4").unwrap() else {
+    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v5").unwrap() else {
         panic!("thesis")
     };
     assert_eq!(new.world.neighbours.reach(), run.world.neighbours.reach());
-    let v5 = header(5, &bincode::serialize(&run).unwrap());
-    let Err(e) = checkpoint::from_bytes(&v5, "v5") else { panic!("a version 5 file must be refused") };
-    assert!(e.to_string().contains("versions 3 to 4"), "{e}");
+    assert_eq!(new.scene, run.scene, "the scene reads back from its text exactly");
+    assert_eq!(new.world.particles.position, run.world.particles.position);
+    for old in [3, 4] {
+        let bytes = header(old, &bincode::serialize(&run).unwrap());
+        let Err(e) = checkpoint::from_bytes(&bytes, "old") else { panic!("version {old} must be refused") };
+        assert!(e.to_string().contains(&format!("format version {old}")) && e.to_string().contains("e59b15b"), "{e}");
+    }
+    let v6 = header(6, &bincode::serialize(&run).unwrap());
+    let Err(e) = checkpoint::from_bytes(&v6, "v6") else { panic!("a version 6 file must be refused") };
+    assert!(e.to_string().contains("versions 5 to 5"), "{e}");
 }

@@ -6,6 +6,7 @@
 //! the profiles stop 4R below the lowest point of the surface (the highest grain of each 2R-wide
 //! ring about the axis) over the window, where the reinsertion dynamics dominates (thesis Fig. 13).
 
+pub mod factors;
 pub mod plots;
 
 use crate::io::snapshot;
@@ -67,7 +68,8 @@ pub struct Summary {
     pub files: Vec<PathBuf>,
 }
 
-struct Entry {
+#[derive(Clone, Debug)]
+pub(crate) struct Entry {
     index: u64,
     time: f64,
     phase: String,
@@ -130,6 +132,56 @@ fn summary_value(dir: &Path, quantity: &str) -> Option<f64> {
     text.lines().find(|l| l.starts_with(&prefix))?.split(',').nth(1)?.parse::<f64>().ok().filter(|v| v.is_finite())
 }
 
+/// The snapshots of the steady discharge of the run in `dir`: those taken while discharging, from
+/// the opening plus the scene's `discharge.transient` on (at least 8).
+pub(crate) fn steady_snapshots(dir: &Path, scene: &Scene) -> Result<Vec<Entry>, Error> {
+    let index = read_index(&dir.join("snapshots").join("index.csv"))?;
+    let first_open = index.iter().find(|e| e.phase == "discharging").map(|e| e.time).ok_or_else(|| {
+        Error::invalid(
+            "run",
+            dir.display(),
+            "a run with snapshots of the discharge (it never opened, or has no snapshots)",
+        )
+    })?;
+    // The opening time from the run's summary; without one, the first snapshot of the discharge.
+    let t_open = summary_value(dir, "opening_time").unwrap_or(first_open);
+    let start = t_open + scene.discharge.transient;
+    let chosen: Vec<Entry> = index.into_iter().filter(|e| e.phase == "discharging" && e.time >= start - 1e-9).collect();
+    if chosen.len() < 8 {
+        return Err(Error::invalid(
+            "run",
+            dir.display(),
+            &format!("at least 8 snapshots of the steady discharge (after t = {start:.3} s); it has {}", chosen.len()),
+        ));
+    }
+    Ok(chosen)
+}
+
+/// The free-surface crop (m) over the snapshots `chosen`. The surface height at distance r from
+/// the axis is the highest grain centre in the ring [r, r + 2R); the crop is 4R below the lowest
+/// such height over the rings and the snapshots, so that no window sees the grains landing after
+/// reinsertion.
+pub(crate) fn free_surface_crop(dir: &Path, chosen: &[Entry], scene: &Scene) -> Result<f64, Error> {
+    let c = scene.container();
+    let r = scene.grains.radius;
+    let ring = 2.0 * r;
+    let rings = (c.top_radius / ring).ceil() as usize + 1;
+    let mut z_crop = f64::INFINITY;
+    for e in chosen {
+        let p = dir.join("snapshots").join(format!("grains_{:06}.parquet", e.index));
+        let (names, cols) = snapshot::read_table(&p)?;
+        let x = vectors(&names, &cols, ["x_m", "y_m", "z_m"], &p)?;
+        let mut surface = vec![f64::NEG_INFINITY; rings];
+        for q in x.iter().filter(|q| q.z > c.z_orifice) {
+            let k = (((q.x * q.x + q.y * q.y).sqrt() / ring) as usize).min(rings - 1);
+            surface[k] = surface[k].max(q.z);
+        }
+        let lowest = surface.iter().copied().filter(|z| z.is_finite()).fold(f64::INFINITY, f64::min);
+        z_crop = z_crop.min(lowest);
+    }
+    Ok(z_crop - 4.0 * r)
+}
+
 /// Analyse the run in `dir`; write `dir/analysis/*.csv` and `dir/analysis/report.md`.
 pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let scene = Scene::from_file(&dir.join("scene.toml"))?;
@@ -152,46 +204,10 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
         crate::scene::GeometryKind::Silo => wall_index("cylinder"),
         crate::scene::GeometryKind::Hopper => None,
     };
-    let index = read_index(&dir.join("snapshots").join("index.csv"))?;
-    let first_open = index.iter().find(|e| e.phase == "discharging").map(|e| e.time).ok_or_else(|| {
-        Error::invalid(
-            "run",
-            dir.display(),
-            "a run with snapshots of the discharge (it never opened, or has no snapshots)",
-        )
-    })?;
-    // The opening time from the run's summary; without one, the first snapshot of the discharge.
-    let t_open = summary_value(dir, "opening_time").unwrap_or(first_open);
-    let start = t_open + scene.discharge.transient;
-    let chosen: Vec<&Entry> = index.iter().filter(|e| e.phase == "discharging" && e.time >= start - 1e-9).collect();
-    if chosen.len() < 8 {
-        return Err(Error::invalid(
-            "run",
-            dir.display(),
-            &format!("at least 8 snapshots of the steady discharge (after t = {start:.3} s); it has {}", chosen.len()),
-        ));
-    }
+    let chosen = steady_snapshots(dir, &scene)?;
+    let chosen: Vec<&Entry> = chosen.iter().collect();
     let snap = |kind: &str, k: u64| dir.join("snapshots").join(format!("{kind}_{k:06}.parquet"));
-
-    // First pass: the free-surface crop. The surface height at distance r from the axis is the
-    // highest grain centre in the ring [r, r + 2R); the crop is 4R below the lowest such height over
-    // the rings and the snapshots, so that no window sees the grains landing after reinsertion.
-    let ring = 2.0 * r;
-    let rings = (c.top_radius / ring).ceil() as usize + 1;
-    let mut z_crop = f64::INFINITY;
-    for e in &chosen {
-        let p = snap("grains", e.index);
-        let (names, cols) = snapshot::read_table(&p)?;
-        let x = vectors(&names, &cols, ["x_m", "y_m", "z_m"], &p)?;
-        let mut surface = vec![f64::NEG_INFINITY; rings];
-        for q in x.iter().filter(|q| q.z > c.z_orifice) {
-            let k = (((q.x * q.x + q.y * q.y).sqrt() / ring) as usize).min(rings - 1);
-            surface[k] = surface[k].max(q.z);
-        }
-        let lowest = surface.iter().copied().filter(|z| z.is_finite()).fold(f64::INFINITY, f64::min);
-        z_crop = z_crop.min(lowest);
-    }
-    let z_crop = z_crop - 4.0 * r;
+    let z_crop = free_surface_crop(dir, &chosen.iter().map(|e| (*e).clone()).collect::<Vec<_>>(), &scene)?;
     // The wall point at the crop's height: the profiles and the wall bins end there. The centre
     // windows end at the crop itself (ρ = z on the axis), so a profile point needs both ρ ≤ z_crop
     // and ρ ≤ rho_top (less the window) to lie wholly below the free surface.

@@ -12,7 +12,7 @@ pub mod normal;
 pub mod tangential;
 
 pub use normal::{EffectiveModulus, HertzCoefficient};
-pub use tangential::{CundallStrackLuding, TangentialHistory};
+pub use tangential::{CundallStrackLuding, SlipRule, SpringRotation, TangentialHistory};
 
 pub mod lanes;
 use lanes::{Lane, LaneGeometry, LaneHistory, V3};
@@ -135,7 +135,14 @@ impl ThesisContact {
     pub const THESIS: Self = Self {
         e: HertzCoefficient(1.0e8),
         damping: 0.01,
-        tangential: CundallStrackLuding { mu_static: 0.8, mu_dynamic: 0.6, stiffness: 100.0, damping: 0.1 },
+        tangential: CundallStrackLuding {
+            mu_static: 0.8,
+            mu_dynamic: 0.6,
+            stiffness: 100.0,
+            damping: 0.1,
+            slip: SlipRule::Hysteresis,
+            rotation: SpringRotation::KeepLength,
+        },
     };
 }
 

@@ -80,6 +80,43 @@ pub struct CundallStrackLuding {
     pub stiffness: f64,
     /// Tangential damping `γ_t` (kg/s); the thesis uses 0.1 kg/s.
     pub damping: f64,
+    /// When a sliding contact sticks again and where its spring is held while it slides: the
+    /// thesis' eq. 4.18 leaves both open ([`SlipRule`]).
+    pub slip: SlipRule,
+    /// How the spring is brought into the current tangent plane ([`SpringRotation`]).
+    pub rotation: SpringRotation,
+}
+
+/// Readings of the switch between the static and the dynamic regime of thesis eq. 4.18. The
+/// thesis states the test `F_s > μ_s F_n` and the sliding force `μ_d F_n` (eq. 4.16), not which
+/// test a contact already sliding passes, nor the spring's length while it slides.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlipRule {
+    /// Luding 2008 (sect. 2.2.2), the thesis' stated source: a contact slips when `|F_s| > μ_s F_n`,
+    /// slides at `μ_d F_n` with the spring reset to that force, and sticks again once
+    /// `|F_s| ≤ μ_d F_n`. The default.
+    #[default]
+    Hysteresis,
+    /// Eq. 4.18 read literally at every step: the test is always `|F_s| ≤ μ_s F_n`; a slipping
+    /// contact gets `μ_d F_n` and its spring reset to that force, so it sticks again at the next
+    /// step and its force climbs back to `μ_s F_n` (a mean friction between `μ_d` and `μ_s`).
+    ResetToDynamic,
+    /// The test is always `|F_s| ≤ μ_s F_n`; a slipping contact gets `μ_d F_n`, and its spring is held
+    /// at the static limit, `|ζ| = μ_s F_n / k_t` (the cap of thesis sect. 4.3's estimate of k_t).
+    CapAtStatic,
+}
+
+/// How the spring of the last step is brought into the current tangent plane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpringRotation {
+    /// Rotated with the contact, its length kept (Luding 2008, sect. 2.2). The default.
+    #[default]
+    KeepLength,
+    /// Projected on the plane, its normal part dropped (as LIGGGHTS does): the spring shortens as
+    /// the contact rolls.
+    Project,
 }
 
 /// Bring a world-frame spring into the tangent plane of `normal`, keeping its length
@@ -102,14 +139,18 @@ pub fn rotate_into_plane(spring: Vec3, normal: &Vec3) -> Vec3 {
 /// Cundall-Strack tangential force after Luding with static and dynamic friction (N), thesis
 /// eq. 4.16-4.18.
 ///
-/// - trial static force `F_s = −k_t ζ − γ_t v_t` (eq. 4.17), with `ζ ← rot(ζ) + v_t Δt`;
-/// - sticking (`|F_s| ≤ μ_s F_n`, eq. 4.18): `F_t = F_s`;
+/// - trial static force `F_s = −k_t ζ − γ_t v_t` (eq. 4.17), with `ζ ← rot(ζ) + v_t Δt` (`rot` per
+///   [`SpringRotation`]);
+/// - sticking (`|F_s| ≤ μ F_n`, eq. 4.18): `F_t = F_s`;
 /// - sliding: `F_t = μ_d F_n t̂` with `t̂ = F_s/|F_s|` (eq. 4.16), and the spring set to the length
-///   consistent with that force, `ζ = −(F_t + γ_t v_t)/k_t` (Luding 2008, eq. 21).
+///   consistent with the force `μ' F_n t̂`, `ζ = −(μ' F_n t̂ + γ_t v_t)/k_t` (Luding 2008, eq. 21).
 ///
-/// A sliding contact stays sliding while `|F_s| > μ_d F_n` and sticks again below it: without
-/// this hysteresis the reset spring would re-stick at once and a steadily sliding contact would
-/// feel a mean friction between `μ_d` and `μ_s` instead of `μ_d` (see `docs/model.md`).
+/// With the default [`SlipRule::Hysteresis`], `μ = μ_s` while sticking and `μ_d` while sliding, and
+/// `μ' = μ_d`: a sliding contact stays sliding while `|F_s| > μ_d F_n`, and without this
+/// hysteresis the reset spring would re-stick at once and a steadily sliding contact would feel a
+/// mean friction between `μ_d` and `μ_s` instead of `μ_d` (see `docs/model.md`).
+/// [`SlipRule::ResetToDynamic`] is that reading (`μ = μ_s`, `μ' = μ_d`), [`SlipRule::CapAtStatic`]
+/// holds the spring at the static limit (`μ = μ' = μ_s`).
 ///
 /// `normal_force`: `F_n ≥ 0` (N); `dt`: time step (s); `history` is updated in place.
 #[inline]
@@ -121,10 +162,14 @@ pub fn cundall_strack_luding(
     dt: f64,
     history: &mut TangentialHistory,
 ) -> Vec3 {
-    let spring = rotate_into_plane(history.spring, normal) + tangential_velocity * dt;
+    let rotated = match p.rotation {
+        SpringRotation::KeepLength => rotate_into_plane(history.spring, normal),
+        SpringRotation::Project => history.spring - normal * normal.dot(&history.spring),
+    };
+    let spring = rotated + tangential_velocity * dt;
     let trial = -spring * p.stiffness - tangential_velocity * p.damping;
     let trial_mag = trial.norm();
-    let mu = if history.sliding { p.mu_dynamic } else { p.mu_static };
+    let mu = if history.sliding && p.slip == SlipRule::Hysteresis { p.mu_dynamic } else { p.mu_static };
     let fn_pos = normal_force.max(0.0);
     if trial_mag <= mu * fn_pos {
         history.spring = spring;
@@ -132,7 +177,11 @@ pub fn cundall_strack_luding(
         trial
     } else {
         let force = if trial_mag > 0.0 { trial * (p.mu_dynamic * fn_pos / trial_mag) } else { Vec3::zeros() };
-        history.spring = -(force + tangential_velocity * p.damping) / p.stiffness;
+        let held = match p.slip {
+            SlipRule::CapAtStatic if trial_mag > 0.0 => trial * (p.mu_static * fn_pos / trial_mag),
+            _ => force,
+        };
+        history.spring = -(held + tangential_velocity * p.damping) / p.stiffness;
         history.sliding = true;
         force
     }
@@ -192,8 +241,10 @@ pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> 
     V3::select(len2.eq(zero), &spring, &rotated)
 }
 
-/// [`cundall_strack_luding`] over lanes, without branches: both regimes computed, each lane's
-/// chosen as the scalar law would (the same operations, so the same bits for a lane in contact).
+/// [`cundall_strack_luding`] over lanes, without branches on the lanes: both regimes computed,
+/// each lane's chosen as the scalar law would (the same operations, so the same bits for a lane
+/// in contact). The readings ([`SlipRule`], [`SpringRotation`]) are the same for every lane and
+/// branch once per call.
 #[inline(always)]
 pub fn cundall_strack_luding_lanes<T: Lane>(
     p: &CundallStrackLuding,
@@ -204,15 +255,29 @@ pub fn cundall_strack_luding_lanes<T: Lane>(
     history: &mut LaneHistory<T>,
 ) -> V3<T> {
     let zero = T::splat(0.0);
-    let spring = rotate_into_plane_lanes(history.spring, normal) + tangential_velocity.scale(T::splat(dt));
+    let rotated = match p.rotation {
+        SpringRotation::KeepLength => rotate_into_plane_lanes(history.spring, normal),
+        SpringRotation::Project => history.spring - normal.scale(normal.dot(&history.spring)),
+    };
+    let spring = rotated + tangential_velocity.scale(T::splat(dt));
     let trial = (-spring).scale(T::splat(p.stiffness)) - tangential_velocity.scale(T::splat(p.damping));
     let trial_mag = trial.norm();
-    let mu = T::select(history.sliding, T::splat(p.mu_dynamic), T::splat(p.mu_static));
+    let mu = match p.slip {
+        SlipRule::Hysteresis => T::select(history.sliding, T::splat(p.mu_dynamic), T::splat(p.mu_static)),
+        SlipRule::ResetToDynamic | SlipRule::CapAtStatic => T::splat(p.mu_static),
+    };
     let fn_pos = normal_force.max(zero);
     let stick = trial_mag.le(mu * fn_pos);
     let slide_force = trial.scale(T::splat(p.mu_dynamic) * fn_pos / trial_mag);
     let slide_force = V3::select(trial_mag.gt(zero), &slide_force, &V3::zero());
-    let slide_spring = (-(slide_force + tangential_velocity.scale(T::splat(p.damping)))).over(T::splat(p.stiffness));
+    let held = match p.slip {
+        SlipRule::CapAtStatic => {
+            let cap = trial.scale(T::splat(p.mu_static) * fn_pos / trial_mag);
+            V3::select(trial_mag.gt(zero), &cap, &slide_force)
+        }
+        SlipRule::Hysteresis | SlipRule::ResetToDynamic => slide_force,
+    };
+    let slide_spring = (-(held + tangential_velocity.scale(T::splat(p.damping)))).over(T::splat(p.stiffness));
     history.spring = V3::select(stick, &spring, &slide_spring);
     history.sliding = !stick;
     V3::select(stick, &trial, &slide_force)
@@ -251,6 +316,82 @@ pub fn liggghts_history_lanes<T: Lane>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A contact pressed with F_n = 1 N and driven at v_t = 0.01 m/s along x for 0.1 s (dt 1e-5 s,
+    /// k_t = 1e4 N/m, γ_t = 0.1 kg/s, μ_s = 0.8, μ_d = 0.6): the spring reaches the static limit
+    /// after 8e-3 s, then each reading gives its analytic sliding force. Returns the tangential
+    /// force magnitudes (N) and the last spring (m).
+    fn drive(slip: SlipRule) -> (Vec<f64>, Vec3) {
+        let p = CundallStrackLuding {
+            mu_static: 0.8,
+            mu_dynamic: 0.6,
+            stiffness: 1e4,
+            damping: 0.1,
+            slip,
+            rotation: SpringRotation::KeepLength,
+        };
+        let (n, v) = (Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.01, 0.0, 0.0));
+        let mut h = TangentialHistory::NEW;
+        let f = (0..10_000).map(|_| cundall_strack_luding(&p, &n, &v, 1.0, 1e-5, &mut h).norm()).collect();
+        (f, h.spring)
+    }
+
+    /// Hysteresis (Luding): once sliding, the force is μ_d F_n = 0.6 N at every step (the reset
+    /// spring plus one step's slip, 0.6 + k_t v dt = 0.601 N, stays above μ_d F_n).
+    #[test]
+    fn hysteresis_slides_at_the_dynamic_force() {
+        let (f, _) = drive(SlipRule::Hysteresis);
+        for x in &f[2_000..] {
+            assert!((x - 0.6).abs() < 1e-12, "{x}");
+        }
+    }
+
+    /// Reset to μ_d with the test against μ_s at every step: the force climbs from 0.6 N by
+    /// k_t v dt = 1e-3 N a step to 0.8 N and drops back, a saw tooth of mean (0.6 + 0.8)/2 = 0.7 N
+    /// (to 1 % from the discrete steps), never above μ_s F_n.
+    #[test]
+    fn reset_to_dynamic_saws_between_the_two_limits() {
+        let (f, _) = drive(SlipRule::ResetToDynamic);
+        let tail = &f[2_000..];
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        assert!((mean - 0.7).abs() < 0.007, "mean {mean}");
+        assert!(tail.iter().all(|&x| (0.6 - 1e-12..=0.8 + 1e-12).contains(&x)));
+        assert!(tail.iter().any(|&x| (x - 0.6).abs() < 1e-12), "it slips");
+    }
+
+    /// Spring held at the static limit: the force while sliding is μ_d F_n = 0.6 N, and the
+    /// spring's length is (μ_s F_n − γ_t v_t) / k_t = (0.8 − 0.001) / 1e4 m.
+    #[test]
+    fn cap_at_static_holds_the_spring_at_the_static_limit() {
+        let (f, spring) = drive(SlipRule::CapAtStatic);
+        for x in &f[2_000..] {
+            assert!((x - 0.6).abs() < 1e-12, "{x}");
+        }
+        assert!((spring.norm() * 1e4 - 0.799).abs() < 1e-12, "{}", spring.norm() * 1e4);
+    }
+
+    /// A stuck spring of 1 mm along x when the normal tilts by 30° in the x-z plane: rotated, it
+    /// keeps its length (force k_t × 1 mm); projected, it keeps cos 30° of it. Both lie in the new
+    /// tangent plane.
+    #[test]
+    fn rotation_keeps_or_drops_the_normal_part() {
+        let phi = 30f64.to_radians();
+        let n = Vec3::new(phi.sin(), 0.0, phi.cos());
+        for (rotation, expect) in [(SpringRotation::KeepLength, 1.0), (SpringRotation::Project, phi.cos())] {
+            let p = CundallStrackLuding {
+                mu_static: 0.8,
+                mu_dynamic: 0.6,
+                stiffness: 100.0,
+                damping: 0.0,
+                slip: SlipRule::Hysteresis,
+                rotation,
+            };
+            let mut h = TangentialHistory::new(Vec3::new(1e-3, 0.0, 0.0), false);
+            let f = cundall_strack_luding(&p, &n, &Vec3::zeros(), 10.0, 1e-6, &mut h);
+            assert!((f.norm() - 0.1 * expect).abs() < 1e-15, "{rotation:?}: {}", f.norm());
+            assert!(h.spring.dot(&n).abs() < 1e-18, "{rotation:?}: not in the plane");
+        }
+    }
 
     /// The serialised form of a history is the spring's three components and the flag, as before
     /// the padding field existed (checkpoints of format 4 written by earlier sessions read back):

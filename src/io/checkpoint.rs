@@ -6,10 +6,12 @@
 //! | payload length u64 | CRC-32 of the payload u32 | payload
 //! ```
 //!
-//! The payload of version 4 is the run followed by the neighbour list's per-grain reach
+//! The payload of version 5 is the run, its scene as TOML text (so that a scene key added later
+//! reads back with its default), followed by the neighbour list's per-grain reach
 //! ([`crate::neighbour::NeighbourList::reach`]), which decides when the next rebuild comes and so
-//! must be restored for the same bits; version 3 (the run alone) is still read, with the reach of
-//! half the skin for every grain until the first rebuild.
+//! must be restored for the same bits. Versions 3 and 4 stored the scene field by field and the
+//! thesis law without its friction-rule keys ([`crate::contact::SlipRule`]); they are refused with
+//! a message naming the last sablier that reads them (commit e59b15b, 2026-12-15).
 //!
 //! A truncated or corrupt file is an [`Error::Checkpoint`] naming what is wrong, never a panic.
 //! Restoring gives the same bits as running on: a run of 2N steps and a run of N steps, checkpoint,
@@ -21,9 +23,11 @@ use crate::run::Run;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
-const VERSION: u32 = 4;
+const VERSION: u32 = 5;
 /// The oldest format version this sablier reads.
-const OLDEST: u32 = 3;
+const OLDEST: u32 = 5;
+/// The last sablier commit that reads formats 3 and 4.
+const LAST_READER_OF_4: &str = "e59b15b (2026-12-15)";
 const HEADER: usize = 8 + 4 + 1 + 8 + 4;
 
 /// A restored run, with its law.
@@ -66,6 +70,12 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
         return Err(bad("not a sablier checkpoint (bad magic or shorter than its header)".into()));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if (3..OLDEST).contains(&version) {
+        return Err(bad(format!(
+            "format version {version}, written before scenes were stored as text; this sablier reads version \
+             {VERSION}: resume the run with sablier {LAST_READER_OF_4} (`git checkout e59b15b`) or start it again"
+        )));
+    }
     if !(OLDEST..=VERSION).contains(&version) {
         return Err(bad(format!("format version {version}, this sablier reads versions {OLDEST} to {VERSION}")));
     }
@@ -89,13 +99,9 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
 
 /// The run of a payload of format `version`, its scratch restored.
 fn restore<L: ContactLaw>(payload: &[u8], version: u32) -> Result<Run<L>, bincode::Error> {
-    let mut r: Run<L> = if version >= 4 {
-        let (mut r, reach): (Run<L>, Vec<f64>) = bincode::deserialize(payload)?;
-        r.world.neighbours.set_reach(reach);
-        r
-    } else {
-        bincode::deserialize(payload)?
-    };
+    debug_assert_eq!(version, VERSION);
+    let (mut r, reach): (Run<L>, Vec<f64>) = bincode::deserialize(payload)?;
+    r.world.neighbours.set_reach(reach);
     r.world.restore_scratch();
     r.world.keep_pair_forces = r.scene.output.grain_contacts;
     Ok(r)

@@ -2,7 +2,7 @@
 //! snapshot and table; `pandas.read_parquet(path)` (with pyarrow) or any Parquet reader opens them.
 //!
 //! - `grains_NNNNNN.parquet`: `id`, `x_m`, `y_m`, `z_m`, `vx_m_s`, `vy_m_s`, `vz_m_s`, `wx_rad_s`,
-//!   `wy_rad_s`, `wz_rad_s`, `radius_m`;
+//!   `wy_rad_s`, `wz_rad_s` (not with `output.snapshot_columns = "analysis"`), `radius_m`;
 //! - `walls_NNNNNN.parquet`: one row per grain-wall contact: `grain`, `wall` (index in `walls.csv`),
 //!   the contact point `px_m`, `py_m`, `pz_m`, and the force on the wall `fx_N`, `fy_N`, `fz_N`;
 //! - `contacts_NNNNNN.parquet` (when asked): one row per grain-grain contact: `grain_a`, `grain_b`,
@@ -92,7 +92,8 @@ pub fn read_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Error> {
 /// The grain table of a snapshot: id, centre (of mass, m), velocity (m/s), angular velocity
 /// (rad/s), radius (m; a clump's bounding radius) and, when orientation is tracked (clumps), the
 /// unit quaternion `qw, qx, qy, qz` that maps the body's principal-axes frame to the world.
-pub fn grains(p: &Particles) -> Vec<Column> {
+/// `spins = false` leaves out the angular velocity (what the analyses read, 27 % smaller).
+pub fn grains(p: &Particles, spins: bool) -> Vec<Column> {
     let c = |f: &dyn Fn(usize) -> f64| (0..p.len()).map(f).collect::<Vec<f64>>();
     let mut columns = vec![
         Column::Int("id", p.id.iter().map(|&i| i as i32).collect()),
@@ -102,11 +103,13 @@ pub fn grains(p: &Particles) -> Vec<Column> {
         Column::Double("vx_m_s", c(&|i| p.velocity[i].x)),
         Column::Double("vy_m_s", c(&|i| p.velocity[i].y)),
         Column::Double("vz_m_s", c(&|i| p.velocity[i].z)),
-        Column::Double("wx_rad_s", c(&|i| p.omega[i].x)),
-        Column::Double("wy_rad_s", c(&|i| p.omega[i].y)),
-        Column::Double("wz_rad_s", c(&|i| p.omega[i].z)),
-        Column::Double("radius_m", p.radius.clone()),
     ];
+    if spins {
+        columns.push(Column::Double("wx_rad_s", c(&|i| p.omega[i].x)));
+        columns.push(Column::Double("wy_rad_s", c(&|i| p.omega[i].y)));
+        columns.push(Column::Double("wz_rad_s", c(&|i| p.omega[i].z)));
+    }
+    columns.push(Column::Double("radius_m", p.radius.clone()));
     if let Some(o) = &p.orientation {
         columns.push(Column::Double("qw", c(&|i| o.q[i].w)));
         columns.push(Column::Double("qx", c(&|i| o.q[i].i)));

@@ -87,7 +87,10 @@ impl RunWriter {
             let dir = self.dir.join("snapshots");
             snapshot::write_table(
                 &dir.join(format!("grains_{:06}.parquet", entry.index)),
-                &snapshot::grains(&w.particles),
+                &snapshot::grains(
+                    &w.particles,
+                    run.scene.output.snapshot_columns == crate::scene::SnapshotColumns::All,
+                ),
                 &meta,
             )?;
             let walls = snapshot::contacts(&w.wall_contacts(), ["grain", "wall"], ["fx_N", "fy_N", "fz_N"]);

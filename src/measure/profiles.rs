@@ -30,6 +30,10 @@ pub struct Profiles {
     pub step: f64,
     /// Number of windows; window k is centred at ρ = (k + 1/2) step.
     pub bins: usize,
+    /// Radius of the centre windows about the axis (m); `window/2` by default.
+    pub centre_radius: f64,
+    /// Distances from the wall `[s_min, s_max]` of the wall windows (m); `[0, window]` by default.
+    pub wall_band: (f64, f64),
     /// Per snapshot: per window speed sums (m/s) and counts, centre then wall.
     frames: Vec<[Vec<(f64, u32)>; 2]>,
 }
@@ -60,7 +64,23 @@ pub struct ProfilePoint {
 impl Profiles {
     /// Profiles along `path` up to ρ = `rho_max` (m).
     pub fn new(path: WallPath, window: f64, step: f64, rho_max: f64) -> Self {
-        Self { path, window, step, bins: (rho_max / step).ceil() as usize, frames: Vec::new() }
+        Self {
+            path,
+            window,
+            step,
+            bins: (rho_max / step).ceil() as usize,
+            centre_radius: 0.5 * window,
+            wall_band: (0.0, window),
+            frames: Vec::new(),
+        }
+    }
+
+    /// The same profiles with centre windows of radius `centre_radius` (m) about the axis and wall
+    /// windows at distances `wall_band` (m) from the wall (the windows' extent along ρ unchanged).
+    pub fn with_bands(mut self, centre_radius: f64, wall_band: (f64, f64)) -> Self {
+        self.centre_radius = centre_radius;
+        self.wall_band = wall_band;
+        self
     }
 
     /// Windows (indices) whose centre lies within `window/2` of `coordinate`.
@@ -78,14 +98,14 @@ impl Profiles {
         for (p, v) in positions.iter().zip(velocities) {
             let r = (p.x * p.x + p.y * p.y).sqrt();
             let speed = v.norm();
-            if r < 0.5 * self.window {
+            if r < self.centre_radius {
                 for k in self.windows(p.z) {
                     centre[k].0 += speed;
                     centre[k].1 += 1;
                 }
             }
             let foot = self.path.foot(r, p.z);
-            if (0.0..=self.window).contains(&foot.s) {
+            if (self.wall_band.0..=self.wall_band.1).contains(&foot.s) {
                 for k in self.windows(foot.rho) {
                     wall[k].0 += speed;
                     wall[k].1 += 1;
@@ -98,6 +118,21 @@ impl Profiles {
     /// Snapshots added.
     pub fn snapshots(&self) -> usize {
         self.frames.len()
+    }
+
+    /// Speed sums (m/s) and grain counts per window over the snapshots `frames` (indices in the
+    /// order added), centre then wall.
+    pub fn sums(&self, frames: std::ops::Range<usize>) -> [Vec<(f64, u64)>; 2] {
+        let mut out = [vec![(0.0, 0u64); self.bins], vec![(0.0, 0u64); self.bins]];
+        for f in &self.frames[frames] {
+            for (w, o) in out.iter_mut().enumerate() {
+                for (a, b) in o.iter_mut().zip(&f[w]) {
+                    a.0 += b.0;
+                    a.1 += b.1 as u64;
+                }
+            }
+        }
+        out
     }
 
     /// Mean and block-averaged standard error of profile `which` (0 centre, 1 wall) at window `k`.

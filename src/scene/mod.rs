@@ -24,9 +24,31 @@ pub mod reinsert;
 
 pub use geometry::Container;
 
+/// A scene in serialised form as its TOML text ([`Scene::to_toml`]), for checkpoints (format 5
+/// on): a scene key added later reads back with its default, so a checkpoint written before the
+/// key existed still resumes, with the same bits where the default keeps the old behaviour.
+/// Floats are written in Rust's shortest round-trip form, so the scene reads back exactly.
+pub mod as_toml {
+    use super::Scene;
+    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
+
+    /// Write `scene` as its TOML text.
+    pub fn serialize<S: Serializer>(scene: &Scene, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&scene.to_toml())
+    }
+
+    /// Read a scene from its TOML text.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Scene, D::Error> {
+        let text = String::deserialize(d)?;
+        toml::from_str(&text).map_err(|e| D::Error::custom(format!("the checkpoint's scene: {e}")))
+    }
+}
+
 use crate::Error;
 use crate::clump::ClumpTemplate;
-use crate::contact::{CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, ThesisContact};
+use crate::contact::{
+    CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, SlipRule, SpringRotation, ThesisContact,
+};
 use crate::integrate::{GearCoefficients, Integrator};
 use crate::stability::{self, TimeStepAdvice};
 use serde::{Deserialize, Serialize};
@@ -145,6 +167,13 @@ pub struct Model {
     pub k_t: f64,
     /// Thesis: tangential damping γ_t (kg/s); thesis 0.1.
     pub gamma_t: f64,
+    /// Thesis: which reading of eq. 4.18's switch between static and dynamic friction:
+    /// `"hysteresis"` (Luding 2008, the default), `"reset_to_dynamic"` or `"cap_at_static"`
+    /// ([`SlipRule`]).
+    pub slip_rule: SlipRule,
+    /// Thesis: how the spring follows the tangent plane: `"keep_length"` (Luding 2008, the
+    /// default) or `"project"` ([`SpringRotation`]).
+    pub spring_rotation: SpringRotation,
     /// LIGGGHTS: Young's modulus Y (Pa).
     pub young: f64,
     /// LIGGGHTS: Poisson ratio ν.
@@ -246,6 +275,9 @@ pub struct Discharge {
     pub reinsert_interval: f64,
     /// Grains whose centre is more than this below the orifice plane are reinserted (m); unset: 2R.
     pub reinsert_below: Option<f64>,
+    /// Where the reinserted grains go: `"column_top"` (default), `"surface_area"` or `"drop"`
+    /// ([`reinsert::ReinsertAt`]).
+    pub reinsert_at: reinsert::ReinsertAt,
     /// Time after opening excluded from the steady-state mean rate (s).
     pub transient: f64,
     /// Width of the bins of the discharge-rate time series (s).
@@ -258,6 +290,12 @@ pub struct Discharge {
 pub struct Output {
     /// Interval of the analysis snapshots (s); thesis 0.005. 0: none.
     pub snapshot_interval: f64,
+    /// Columns of the grain snapshots: `"all"` (default) or `"analysis"` (what `sablier analyze`
+    /// reads: no spins; 27 % smaller).
+    pub snapshot_columns: SnapshotColumns,
+    /// Take snapshots while settling too (default); `false`: from the opening on, all that the
+    /// analyses read.
+    pub snapshot_settling: bool,
     /// Interval of the ParaView (.vtu) frames (s). 0: none.
     pub vtk_interval: f64,
     /// Interval of the restart checkpoints (simulated s). 0: only at the end and on Ctrl-C.
@@ -323,6 +361,8 @@ impl Default for Model {
             mu_dynamic: t.tangential.mu_dynamic,
             k_t: t.tangential.stiffness,
             gamma_t: t.tangential.damping,
+            slip_rule: t.tangential.slip,
+            spring_rotation: t.tangential.rotation,
             // Y = (3/2)(1 − ν²) E: the Young's modulus that gives the thesis' E = 1e8 Pa at ν = 0.1.
             young: 1.485e8,
             poisson: 0.1,
@@ -363,6 +403,7 @@ impl Default for Discharge {
             reinsert: true,
             reinsert_interval: 0.1,
             reinsert_below: None,
+            reinsert_at: reinsert::ReinsertAt::ColumnTop,
             transient: 0.3,
             rate_bin: 0.01,
         }
@@ -373,12 +414,25 @@ impl Default for Output {
     fn default() -> Self {
         Self {
             snapshot_interval: 0.005,
+            snapshot_columns: SnapshotColumns::All,
+            snapshot_settling: true,
             vtk_interval: 0.05,
             checkpoint_interval: 0.1,
             energy_interval: 0.001,
             grain_contacts: false,
         }
     }
+}
+
+/// Which columns the grain snapshots hold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SnapshotColumns {
+    /// Every column (ids, positions, velocities, spins, radii; orientations of clumps).
+    #[default]
+    All,
+    /// The columns the analyses read: ids, positions, velocities, radii (and orientations).
+    Analysis,
 }
 
 /// The law a scene runs with, monomorphised once at the start of a run.
@@ -548,6 +602,8 @@ impl Scene {
                     mu_dynamic: m.mu_dynamic,
                     stiffness: m.k_t,
                     damping: m.gamma_t,
+                    slip: m.slip_rule,
+                    rotation: m.spring_rotation,
                 },
             }),
             ModelKind::Liggghts => Law::Liggghts(LiggghtsHertzHistory {

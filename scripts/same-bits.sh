@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Same bits before and after an engine change: run short cases with two sablier binaries and compare
+# every output byte for byte (discharge.csv, energy.csv, walls.csv, every snapshot; summary.csv less
+# its timing rows). The checkpoints are compared too when both binaries write the same format
+# version (pass --checkpoints).
+#   scripts/same-bits.sh OLD_BINARY NEW_BINARY [--checkpoints]
+# Cases: the small hopper with the thesis law (Gear-5 and Verlet) and the LIGGGHTS law (Gear-5 and
+# Verlet), the dimer clump hopper and the silo, each settled briefly and discharged for 0.05 s.
+set -euo pipefail
+old=$1; new=$2; cps=${3:-}
+root=$(cd "$(dirname "$0")/.." && pwd)
+work=$(mktemp -d)
+short="--set fill.settle_max_time=0.05 --set discharge.duration=0.05 --set discharge.transient=0.01 --quiet --threads 2"
+cases=(
+  "thesis_gear5|--set model.kind=thesis --set integration.integrator=gear5"
+  "thesis_verlet|--set model.kind=thesis --set integration.integrator=verlet"
+  "liggghts_gear5|--set model.kind=liggghts --set integration.integrator=gear5"
+  "liggghts_verlet|--set model.kind=liggghts --set integration.integrator=verlet"
+  "clumps|$root/scenes/dimer_hopper.toml --set grains.count=300"
+  "silo|$root/scenes/silo.toml --set grains.count=1000"
+)
+fail=0
+for c in "${cases[@]}"; do
+  name=${c%%|*}; args=${c#*|}
+  scene=""; case $args in /*) scene=${args%% *}; args=${args#* };; esac
+  for b in old new; do
+    bin=$old; [ $b = new ] && bin=$new
+    # shellcheck disable=SC2086
+    "$bin" run $scene $args $short --out "$work/$name-$b" > /dev/null
+  done
+  for f in discharge.csv energy.csv walls.csv; do
+    cmp -s "$work/$name-old/$f" "$work/$name-new/$f" || { echo "$name: $f differs"; fail=1; }
+  done
+  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second),' "$work/$name-old/summary.csv" > "$work/s-old"
+  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second),' "$work/$name-new/summary.csv" > "$work/s-new"
+  cmp -s "$work/s-old" "$work/s-new" || { echo "$name: summary.csv differs"; fail=1; }
+  if ! diff -q <(cd "$work/$name-old/snapshots" && md5sum ./*) <(cd "$work/$name-new/snapshots" && md5sum ./*) > /dev/null; then
+    echo "$name: snapshots differ"; fail=1
+  fi
+  if [ "$cps" = --checkpoints ]; then
+    cmp -s "$work/$name-old/checkpoint.bin" "$work/$name-new/checkpoint.bin" || { echo "$name: checkpoint.bin differs"; fail=1; }
+  fi
+  [ $fail = 0 ] && echo "$name: same bits"
+done
+rm -rf "$work"
+exit $fail

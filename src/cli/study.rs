@@ -1,0 +1,291 @@
+//! `sablier study thesis`: the thesis' matrix of cases (scenes/thesis/*.toml, thesis Fig. 13-18),
+//! each run under one protocol into `OUT/NAME/`, resumable across sessions, then analysed.
+//!
+//! For each case, in the order of [`ORDER`]: a folder whose checkpoint says the discharge is over is
+//! done (skipped, analysed if its analysis is missing); a folder with an unfinished checkpoint is
+//! resumed (`sablier run --resume`, the same bits as an uninterrupted run); a folder without a
+//! checkpoint (a run killed before its first) is started again; a missing folder is started. Ctrl-C
+//! writes the running case's checkpoint and stops the study.
+//!
+//! The protocol ([`PROTOCOL`]) is the scenes' thesis parameters with: velocity Verlet at the
+//! advised time step instead of Gear-5 at 1e-6 s (docs/performance.md: the advised step of these
+//! grains, 7.669e-6 s, keeps the hopper's rate and profiles within their error bars; 7.7× fewer
+//! steps), 5 s of steady discharge after the 0.5 s transient (the thesis averages over 5-10 s,
+//! §5.1), and snapshots reduced to what the analyses read (no spins, none while settling).
+
+use sablier::Error;
+use sablier::io::checkpoint::{self, AnyRun};
+use std::path::{Path, PathBuf};
+
+/// The cases in the order they are run: the orifice series at Θ = 60° (Fig. 14, 18b), the angle
+/// series at D = 8R (Fig. 15), then their k_t = 1e5 N/m counterparts (Fig. 16-18a).
+pub const ORDER: [&str; 14] = [
+    "d8r_theta60_kt100",
+    "d12r_theta60_kt100",
+    "d6r_theta60_kt100",
+    "d16r_theta60_kt100",
+    "d24r_theta60_kt100",
+    "d8r_theta45_kt100",
+    "d8r_theta75_kt100",
+    "d8r_theta60_kt1e5",
+    "d12r_theta60_kt1e5",
+    "d6r_theta60_kt1e5",
+    "d16r_theta60_kt1e5",
+    "d24r_theta60_kt1e5",
+    "d8r_theta45_kt1e5",
+    "d8r_theta75_kt1e5",
+];
+
+/// The scene keys the study sets on every case (the time step is added: the advised one).
+pub const PROTOCOL: [&str; 5] = [
+    "integration.integrator=\"verlet\"",
+    "discharge.duration=5.5",
+    "discharge.transient=0.5",
+    "output.snapshot_columns=\"analysis\"",
+    "output.snapshot_settling=false",
+];
+
+/// Where a case stands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// No folder yet.
+    New,
+    /// A folder without a checkpoint: started again.
+    Restart,
+    /// An unfinished checkpoint at this simulated time (s).
+    Resume(f64),
+    /// The discharge is over.
+    Done,
+}
+
+fn io_err(path: &Path, source: std::io::Error) -> Error {
+    Error::Io { path: path.display().to_string(), source }
+}
+
+/// The status of the case in `dir`.
+pub fn status(dir: &Path) -> Result<Status, Error> {
+    if !dir.exists() {
+        return Ok(Status::New);
+    }
+    let cp = dir.join("checkpoint.bin");
+    if !cp.exists() {
+        return Ok(Status::Restart);
+    }
+    let (finished, time) = match checkpoint::read(&cp)? {
+        AnyRun::Thesis(r) => (r.finished(), r.world.time),
+        AnyRun::Liggghts(r) => (r.finished(), r.world.time),
+    };
+    Ok(if finished { Status::Done } else { Status::Resume(time) })
+}
+
+/// The study: every case of `scenes` (a folder of thesis scenes) whose name is in `only` (all if
+/// empty) into `out`; `plan`: print what would be done and stop.
+pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: bool) -> Result<i32, Error> {
+    for name in only {
+        if !ORDER.contains(&name.as_str()) {
+            return Err(Error::invalid("--only", name, &format!("one of the thesis cases: {}", ORDER.join(", "))));
+        }
+    }
+    let cases: Vec<&str> = ORDER.iter().copied().filter(|n| only.is_empty() || only.iter().any(|o| o == n)).collect();
+    println!("thesis study: {} cases into {}; protocol {}", cases.len(), out.display(), PROTOCOL.join(" "));
+    for name in &cases {
+        let dir = out.join(name);
+        let s = status(&dir)?;
+        println!(
+            "  {name:<20} {}",
+            match s {
+                Status::New => "to run".to_string(),
+                Status::Restart => "to run again (no checkpoint)".to_string(),
+                Status::Resume(t) => format!("to resume at t = {t:.3} s"),
+                Status::Done => "done".to_string(),
+            }
+        );
+    }
+    if plan {
+        return Ok(0);
+    }
+    for name in &cases {
+        let dir = out.join(name);
+        let scene = scenes.join(format!("{name}.toml"));
+        let code = match status(&dir)? {
+            Status::Done => 0,
+            Status::Resume(_) => crate::resume_run(&dir, quiet)?,
+            s @ (Status::New | Status::Restart) => {
+                let base = sablier::scene::Scene::from_file(&scene)?;
+                let mut sets: Vec<String> = PROTOCOL.iter().map(|s| s.to_string()).collect();
+                let dt = base.with_overrides(&sets)?.advice()?.advised;
+                sets.push(format!("integration.dt={dt:e}"));
+                crate::new_run(Some(scene.clone()), &sets, Some(dir.clone()), s == Status::Restart, false, None, quiet)?
+            }
+        };
+        if code != 0 {
+            println!("study stopped at {name} (exit {code}); run `sablier study thesis` again to resume it");
+            return Ok(code);
+        }
+        if !dir.join("analysis").join("factors.csv").exists() {
+            analyse(&dir)?;
+        }
+    }
+    Ok(0)
+}
+
+/// The full analysis and the factor table of one finished case.
+fn analyse(dir: &Path) -> Result<(), Error> {
+    let o = sablier::analyze::Options::default();
+    sablier::analyze::analyze(dir, &o)?;
+    sablier::analyze::factors::factors(dir, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)?;
+    println!("analysed {}", dir.display());
+    Ok(())
+}
+
+/// `sablier study factors RUN... --out DIR`: the factor tables of several runs side by side. Reads
+/// each `RUN/analysis/factors.csv` and `factors_profiles.csv` (made by `sablier analyze RUN
+/// --factors`, run here where missing) and writes `DIR/factors.md` (one row per run and averaging
+/// span, today's window placement, then every placement of the longest span of each run) and
+/// `DIR/i_lmf.png`/`.svg` (I_LMF(ρ) of every run, today's windows, whole steady window).
+pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
+    if runs.is_empty() {
+        return Err(Error::invalid("runs", "none", "one or more run folders after `sablier study factors`"));
+    }
+    std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| io_err(p, e));
+    let mut table = String::new();
+    let mut placements = String::new();
+    let mut series = Vec::new();
+    for (k, run) in runs.iter().enumerate() {
+        let csv = run.join("analysis").join("factors.csv");
+        if !csv.exists() || !run.join("analysis").join("factors_profiles.csv").exists() {
+            let o = sablier::analyze::Options::default();
+            sablier::analyze::factors::factors(
+                run,
+                &[2.0, f64::INFINITY],
+                o.profile_window,
+                o.profile_step,
+                o.field_cell,
+            )?;
+        }
+        let name = run.file_name().map_or(run.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let text = read(&csv)?;
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        if table.is_empty() {
+            table = "| run | windows | time (s) | I_LMF lower | I_LMF upper | I_MF ρ, grains | I_MF ρ, windows | I_MF heights | \
+                     ⟨I_LMF⟩ | n_c | n_w | rate (kg/s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+                .to_string();
+            placements = table.clone();
+        }
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        fn field<'a>(header: &[&str], r: &[&'a str], name: &str) -> Option<&'a str> {
+            header.iter().position(|h| *h == name).and_then(|i| r.get(i).copied())
+        }
+        let cell = |r: &[&str], name: &str| match (field(&header, r, name), field(&header, r, &format!("{name}_err"))) {
+            (Some(v), Some(e)) => format!("{v} ± {e}"),
+            _ => "n/a".into(),
+        };
+        let line = |r: &[&str]| {
+            format!(
+                "| {name} | {} | {}-{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                field(&header, r, "variant").unwrap_or("?"),
+                field(&header, r, "t_from_s").unwrap_or("?"),
+                field(&header, r, "t_to_s").unwrap_or("?"),
+                cell(r, "i_lmf_lower"),
+                cell(r, "i_lmf_upper"),
+                cell(r, "i_mf_rho_grains"),
+                cell(r, "i_mf_rho_windows"),
+                cell(r, "i_mf_height"),
+                cell(r, "i_mf_mean_lmf"),
+                cell(r, "n_c"),
+                cell(r, "n_w"),
+                cell(r, "rate_kg_s"),
+            )
+        };
+        for r in rows.iter().filter(|r| field(&header, r, "variant") == Some("today")) {
+            table += &line(r);
+        }
+        let last_span = rows.iter().rev().find_map(|r| field(&header, r, "t_to_s")).unwrap_or("");
+        for r in rows
+            .iter()
+            .filter(|r| field(&header, r, "t_to_s") == Some(last_span) && field(&header, r, "variant") != Some("today"))
+        {
+            placements += &line(r);
+        }
+        let prof = read(&run.join("analysis").join("factors_profiles.csv"))?;
+        let mut pl = prof.lines();
+        let ph: Vec<&str> = pl.next().unwrap_or_default().split(',').collect();
+        let (vi, ei) = (ph.iter().position(|h| *h == "i_lmf_today"), ph.iter().position(|h| *h == "i_lmf_err_today"));
+        let (mut points, mut errors) = (Vec::new(), Vec::new());
+        for l in pl {
+            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            if let (Some(vi), Some(ei)) = (vi, ei) {
+                points.push((f[0], f[vi]));
+                errors.push(f[ei]);
+            }
+        }
+        series.push(sablier::analyze::plots::Series {
+            name,
+            points,
+            color: sablier::analyze::plots::palette(k),
+            markers: false,
+            errors: Vec::new(),
+        });
+        let _ = errors;
+    }
+    let md = format!(
+        "# Factor table\n\nWritten by `sablier study factors {} --out {}`.\n\n## Today's windows, both spans\n\n{table}\n\
+         ## The other window placements, whole steady window\n\n{placements}",
+        runs.iter().map(|r| r.display().to_string()).collect::<Vec<_>>().join(" "),
+        out.display()
+    );
+    std::fs::write(out.join("factors.md"), md).map_err(|e| io_err(out, e))?;
+    if sablier::analyze::plots::font_available() {
+        sablier::analyze::plots::xy(
+            &out.join("i_lmf"),
+            "I_LMF(ρ), today's windows, whole steady window",
+            "ρ (m)",
+            "I_LMF",
+            &series,
+        )
+        .map_err(|e| Error::invalid("plot", e, "a plot that draws"))?;
+    }
+    println!("written {}", out.join("factors.md").display());
+    Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sablier::scene::{Discharge, Fill, FillMethod, Grains, Law, Scene};
+
+    /// A case is new without a folder, started again without a checkpoint, resumed from an
+    /// unfinished checkpoint at its time, and done once the checkpoint says the discharge is over.
+    #[test]
+    fn status_follows_the_checkpoint() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("case");
+        assert_eq!(status(&dir).unwrap(), Status::New);
+        std::fs::create_dir_all(&dir).unwrap();
+        assert_eq!(status(&dir).unwrap(), Status::Restart);
+        let scene = Scene {
+            grains: Grains { count: 60, ..Grains::default() },
+            fill: Fill {
+                method: FillMethod::Random,
+                settle_min_time: 0.001,
+                settle_max_time: 0.002,
+                ..Fill::default()
+            },
+            discharge: Discharge { duration: 0.002, transient: 0.0, ..Discharge::default() },
+            ..Scene::default()
+        };
+        let Law::Thesis(law) = scene.law() else { panic!("thesis law") };
+        let dt = scene.time_step().unwrap();
+        let mut run = sablier::run::Run::new(scene, law, dt).unwrap();
+        run.steps(10).unwrap();
+        checkpoint::write(&dir.join("checkpoint.bin"), &run).unwrap();
+        assert_eq!(status(&dir).unwrap(), Status::Resume(run.world.time));
+        while !run.finished() {
+            run.steps(1_000).unwrap();
+        }
+        checkpoint::write(&dir.join("checkpoint.bin"), &run).unwrap();
+        assert_eq!(status(&dir).unwrap(), Status::Done);
+    }
+}
