@@ -66,8 +66,8 @@ fn analyze_small_stored_run() {
     insta::assert_snapshot!(text);
 }
 
-/// The factor table on the stored run: four window placements over two spans (the 0.2 s run is
-/// shorter than the 2 s span, so both spans hold every snapshot), written to factors.csv; its
+/// The factor table on the stored run: four window placements, once (the 0.2 s run is shorter
+/// than the 2 s span, so that span is the whole window and is not repeated), written to factors.csv; its
 /// `today` row reports the I_MF of `analyze` (the same windows and range), and every value is
 /// finite with a finite error.
 #[test]
@@ -80,7 +80,7 @@ fn factor_table_of_the_small_stored_run() {
     let rows =
         sablier::analyze::factors::factors(&run, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)
             .unwrap();
-    assert_eq!(rows.len(), 8);
+    assert_eq!(rows.len(), 4);
     assert!(run.join("analysis").join("factors.csv").exists());
     let today = rows.iter().find(|r| r.variant == "today").unwrap();
     assert!((today.i_mf_rho_grains.value - s.i_mf).abs() < 1e-12, "{} {}", today.i_mf_rho_grains.value, s.i_mf);

@@ -217,8 +217,15 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
     let vars = variants(r, window, cell);
     // One set of profiles per (span, variant).
     let mut sets: Vec<(f64, f64, Variant, Profiles)> = Vec::new();
+    let t_last = chosen[chosen.len() - 1].time;
+    let mut covered_all = false;
     for &span in spans {
         let t1 = if span.is_finite() { t0 + span } else { f64::INFINITY };
+        // A span as long as the window or longer is the whole window: once only.
+        if covered_all {
+            continue;
+        }
+        covered_all = t1 >= t_last - 1e-9;
         for v in &vars {
             let p = Profiles::new(path, window, step, rho_top.max(z_crop)).with_bands(v.centre_radius, v.wall_band);
             sets.push((t0, t1, *v, p));

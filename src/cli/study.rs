@@ -221,6 +221,10 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
                 errors.push(f[ei]);
             }
         }
+        // A running average over 5 windows (10 mm), as the thesis smooths α (§6.1): the centre
+        // windows hold few grains.
+        let smooth = sablier::measure::fit::running_average(&points.iter().map(|p| p.1).collect::<Vec<_>>(), 5);
+        let points: Vec<(f64, f64)> = points.iter().zip(smooth).map(|(p, y)| (p.0, y)).collect();
         series.push(sablier::analyze::plots::Series {
             name,
             points,
@@ -240,7 +244,7 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
     if sablier::analyze::plots::font_available() {
         sablier::analyze::plots::xy(
             &out.join("i_lmf"),
-            "I_LMF(ρ), today's windows, whole steady window",
+            "I_LMF(ρ), today's windows, whole steady window, 5-window running mean",
             "ρ (m)",
             "I_LMF",
             &series,
