@@ -138,3 +138,37 @@ fn interrupt_then_resume() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(run_dir.join("summary.csv").exists());
 }
+
+/// `sablier study thesis --plan` lists the 14 cases, each to run in an empty folder, and runs
+/// nothing; `sablier study factors` on a copy of the stored small run writes the side-by-side table
+/// with its row; a study that does not exist is an error naming the allowed ones.
+#[test]
+fn study_plans_the_matrix_and_tabulates_factors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("thesis");
+    let out = sablier().args(["study", "thesis", "--plan", "--out"]).arg(&runs).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert_eq!(text.matches("to run").count(), 14, "{text}");
+    assert!(!runs.exists(), "the plan runs nothing");
+    let run = tmp.path().join("small_run");
+    std::fs::create_dir_all(run.join("snapshots")).unwrap();
+    for e in std::fs::read_dir("tests/data/small_run").unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_file() {
+            std::fs::copy(e.path(), run.join(e.file_name())).unwrap();
+        }
+    }
+    for e in std::fs::read_dir("tests/data/small_run/snapshots").unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), run.join("snapshots").join(e.file_name())).unwrap();
+    }
+    let page = tmp.path().join("page");
+    let out = sablier().args(["study", "factors"]).arg(&run).arg("--out").arg(&page).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(page.join("factors.md")).unwrap();
+    assert!(md.contains("| small_run | today |"), "{md}");
+    let out = sablier().args(["study", "nonsense"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`thesis`"));
+}
