@@ -23,7 +23,7 @@ pub struct Series {
 
 /// A colour from a small palette.
 pub fn palette(k: usize) -> RGBColor {
-    const P: [RGBColor; 8] = [
+    const P: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
         RGBColor(44, 160, 44),
@@ -32,6 +32,8 @@ pub fn palette(k: usize) -> RGBColor {
         RGBColor(140, 86, 75),
         RGBColor(227, 119, 194),
         RGBColor(23, 190, 207),
+        RGBColor(0, 0, 0),
+        RGBColor(188, 189, 34),
     ];
     P[k % P.len()]
 }
