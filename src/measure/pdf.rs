@@ -125,3 +125,65 @@ mod tests {
         assert!((integral - 1.0).abs() < 1e-3, "a density integrates to 1: {integral}");
     }
 }
+
+#[cfg(test)]
+mod ring_size_tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// F/⟨F⟩ drawn from a Gamma(2, 1/2) law, p ∝ F̄ e^(−2F̄) (an exponential tail, mean 1, the
+    /// usual shape of wall-force PDFs), or from a Gaussian of mean 1 and standard deviation `sd`
+    /// clipped at 0 (a Gaussian tail).
+    fn sample(rng: &mut impl Rng, n: usize, gaussian: Option<f64>) -> Vec<f64> {
+        (0..n)
+            .map(|_| match gaussian {
+                None => -0.5 * ((1.0 - rng.r#gen::<f64>()) * (1.0 - rng.r#gen::<f64>())).ln(),
+                Some(sd) => {
+                    let (u1, u2): (f64, f64) = (rng.r#gen::<f64>().max(1e-300), rng.r#gen());
+                    (1.0 + sd * (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()).max(0.0)
+                }
+            })
+            .collect()
+    }
+
+    /// The classifier's power at the sizes of the thesis runs' 6 mm rings (10,000 and 40,000
+    /// contacts: about 14,000 per ring in the D = 12R run, 38,000 in the D = 8R one) and the
+    /// analysis' tail start 1.5, over 20 seeds each. Measured (2026-12-18), Gaussian-like calls of 20:
+    ///
+    /// | samples | exponential | Gaussian sd 0.3 | sd 0.4 | sd 0.5 |
+    /// |---|---|---|---|---|
+    /// | 10,000 | 0 | 0 (19 undetermined) | 3 | 7 |
+    /// | 40,000 | 0 | 10 | 16 | 20 |
+    ///
+    /// Asserted: an exponential tail is never called Gaussian-like, and a Gaussian of sd 0.5 is
+    /// found in at least 18 of 20 at 40,000. Not asserted, and reported in docs/thesis-factors.md:
+    /// at 10,000 most Gaussian tails are called exponential (the F test on the few populated tail
+    /// bins has little power, and "not significantly curved" reads as exponential), so per-ring
+    /// verdicts at ring sizes below about 40,000 cannot tell the two apart.
+    #[test]
+    fn classifies_tails_at_the_ring_sizes() {
+        for n in [10_000, 40_000] {
+            for (shape, gaussian) in [
+                ("exponential", None),
+                ("gaussian 0.3", Some(0.3)),
+                ("gaussian 0.4", Some(0.4)),
+                ("gaussian 0.5", Some(0.5)),
+            ] {
+                let mut right = 0;
+                let mut verdicts = Vec::new();
+                for seed in 0..20 {
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+                    let t = classify_tail(&sample(&mut rng, n, gaussian), 1.5).tail;
+                    verdicts.push(t);
+                    let expect = if gaussian.is_some() { Tail::GaussianLike } else { Tail::Exponential };
+                    right += (t == expect) as usize;
+                }
+                match (gaussian, n) {
+                    (None, _) => assert_eq!(right, 20, "{shape}, {n} samples: {verdicts:?}"),
+                    (Some(sd), 40_000) if sd >= 0.5 => assert!(right >= 18, "{shape}, {n}: {right}/20, {verdicts:?}"),
+                    _ => {}
+                }
+            }
+        }
+    }
+}
