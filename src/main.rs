@@ -240,7 +240,7 @@ fn main() {
             BenchKind::Liggghts { grains, steps, rounds } => bench_liggghts(grains, steps, rounds),
             BenchKind::Skip { grains, steps } => bench_skip(grains, steps),
         },
-        Command::Analyze { run, factors: true, span } => analyze_factors(&run, span),
+        Command::Analyze { run, factors: true, span } => cli::analyze_factors(&run, span),
         Command::Analyze { run, factors: false, .. } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
             println!(
                 "{} snapshots ({:.3}-{:.3} s): v_c exponent {}, v_w exponent {}, I_LMF {:.3}-{:.3}, I_MF {:.3}, α plateau {:.2}, \
@@ -276,65 +276,6 @@ fn main() {
             std::process::exit(1);
         }
     }
-}
-
-/// `sablier analyze RUN --factors`: the factor table, printed and written to analysis/factors.csv.
-fn analyze_factors(run: &Path, span: f64) -> Result<i32, Error> {
-    if !(span > 0.0 && span.is_finite()) {
-        return Err(Error::invalid("--span", span, "a finite time > 0 s"));
-    }
-    let o = sablier::analyze::Options::default();
-    let rows = sablier::analyze::factors::factors(
-        run,
-        &[span, f64::INFINITY],
-        o.profile_window,
-        o.profile_step,
-        o.field_cell,
-    )?;
-    let pm = |v: sablier::analyze::factors::Value| format!("{:.3}±{:.3}", v.value, v.error);
-    println!(
-        "{:<15} {:>13} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
-        "windows",
-        "time (s)",
-        "snaps",
-        "I_LMF low",
-        "I_LMF up",
-        "I_MF ρ-grn",
-        "I_MF ρ-win",
-        "I_MF height",
-        "I_MF <LMF>",
-        "n_c",
-        "n_w",
-        "rate kg/s"
-    );
-    for r in &rows {
-        println!(
-            "{:<15} {:>6.2}-{:<6.2} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
-            r.variant,
-            r.t_from,
-            r.t_to,
-            r.snapshots,
-            pm(r.i_lmf_lower),
-            pm(r.i_lmf_upper),
-            pm(r.i_mf_rho_grains),
-            pm(r.i_mf_rho_windows),
-            pm(r.i_mf_height),
-            pm(r.i_mf_mean_lmf),
-            pm(r.n_c),
-            pm(r.n_w),
-            pm(r.rate)
-        );
-    }
-    if let Some(r) = rows.first() {
-        println!(
-            "fit range ρ = {:.4}-{:.4} m, halves split at {:.4} m; written: {}",
-            r.rho.0,
-            r.rho.2,
-            r.rho.1,
-            run.join("analysis").join("factors.csv").display()
-        );
-    }
-    Ok(0)
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), Error> {

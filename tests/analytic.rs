@@ -68,18 +68,7 @@ fn hertz_duration_constant() {
 /// Padé fit (small damping, A = 1e-4 s, x² ≤ 1) within 1 %, and decreases with speed.
 #[test]
 fn viscoelastic_restitution_follows_pade_fit() {
-    let law = ThesisContact {
-        damping: 1e-4,
-        tangential: CundallStrackLuding {
-            mu_static: 0.0,
-            mu_dynamic: 0.0,
-            stiffness: 1.0,
-            damping: 0.0,
-            slip: sablier::contact::SlipRule::Hysteresis,
-            rotation: sablier::contact::SpringRotation::KeepLength,
-        },
-        ..ThesisContact::THESIS
-    };
+    let law = ThesisContact { damping: 1e-4, tangential: CundallStrackLuding::FRICTIONLESS, ..ThesisContact::THESIS };
     let (r_eff, m_eff) = (0.5 * R, 0.5 * mass(R));
     let rho = law.e.0 * r_eff.sqrt();
     let beta = law.damping * (rho / m_eff).powf(0.4);

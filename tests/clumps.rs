@@ -16,18 +16,7 @@ const GEAR: Integrator = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT)
 /// The thesis law with small damping (A = 1e-4 s, so that the contacts rebound) and no friction
 /// (the impulse calculation below is for a smooth plane).
 fn smooth_law() -> ThesisContact {
-    ThesisContact {
-        damping: 1e-4,
-        tangential: CundallStrackLuding {
-            mu_static: 0.0,
-            mu_dynamic: 0.0,
-            stiffness: 1.0,
-            damping: 0.0,
-            slip: sablier::contact::SlipRule::Hysteresis,
-            rotation: sablier::contact::SpringRotation::KeepLength,
-        },
-        ..ThesisContact::THESIS
-    }
+    ThesisContact { damping: 1e-4, tangential: CundallStrackLuding::FRICTIONLESS, ..ThesisContact::THESIS }
 }
 
 /// Müller & Pöschel, PRE 84, 021302 (2011): restitution of the viscoelastic Hertz contact at

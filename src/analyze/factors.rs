@@ -19,7 +19,7 @@
 //! neighbouring windows (they overlap) and between successive snapshots inside a block; the rate's
 //! error is the standard error of its 10 block means.
 
-use super::{Entry, free_surface_crop, steady_snapshots};
+use super::window::{Entry, free_surface_crop, steady_snapshots, vectors};
 use crate::Error;
 use crate::io::snapshot;
 use crate::measure::fit;
@@ -234,8 +234,8 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
     for e in &chosen {
         let p = dir.join("snapshots").join(format!("grains_{:06}.parquet", e.index));
         let (names, cols) = snapshot::read_table(&p)?;
-        let x = super::vectors(&names, &cols, ["x_m", "y_m", "z_m"], &p)?;
-        let v = super::vectors(&names, &cols, ["vx_m_s", "vy_m_s", "vz_m_s"], &p)?;
+        let x = vectors(&names, &cols, ["x_m", "y_m", "z_m"], &p)?;
+        let v = vectors(&names, &cols, ["vx_m_s", "vy_m_s", "vz_m_s"], &p)?;
         for (a, b, _, prof) in sets.iter_mut() {
             if e.time >= *a - 1e-9 && e.time <= *b + 1e-9 {
                 prof.add(&x, &v);

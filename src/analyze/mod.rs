@@ -8,6 +8,7 @@
 
 pub mod factors;
 pub mod plots;
+mod window;
 
 use crate::io::snapshot;
 use crate::measure::field::VelocityField;
@@ -21,6 +22,7 @@ use crate::scene::Scene;
 use crate::{Error, Vec3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use window::{Entry, column, free_surface_crop, steady_snapshots, summary_value, vectors};
 
 /// Sizes of the analyses (m), the thesis' values by default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,52 +70,6 @@ pub struct Summary {
     pub files: Vec<PathBuf>,
 }
 
-#[derive(Clone, Debug)]
-pub(crate) struct Entry {
-    index: u64,
-    time: f64,
-    phase: String,
-}
-
-fn read_index(path: &Path) -> Result<Vec<Entry>, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| crate::io::io_err(path, e))?;
-    let bad =
-        |line: &str| Error::Scene { origin: path.display().to_string(), message: format!("malformed line `{line}`") };
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            if f.len() < 4 {
-                return Err(bad(l));
-            }
-            Ok(Entry {
-                index: f[0].parse().map_err(|_| bad(l))?,
-                time: f[2].parse().map_err(|_| bad(l))?,
-                phase: f[3].to_string(),
-            })
-        })
-        .collect()
-}
-
-fn column<'a>(names: &[String], cols: &'a [Vec<f64>], name: &str, path: &Path) -> Result<&'a [f64], Error> {
-    names
-        .iter()
-        .position(|n| n == name)
-        .map(|k| cols[k].as_slice())
-        .ok_or_else(|| Error::Scene { origin: path.display().to_string(), message: format!("no column `{name}`") })
-}
-
-fn vectors(names: &[String], cols: &[Vec<f64>], prefix: [&str; 3], path: &Path) -> Result<Vec<Vec3>, Error> {
-    let (x, y, z) = (
-        column(names, cols, prefix[0], path)?,
-        column(names, cols, prefix[1], path)?,
-        column(names, cols, prefix[2], path)?,
-    );
-    Ok((0..x.len()).map(|i| Vec3::new(x[i], y[i], z[i])).collect())
-}
-
-/// Duration of the trajectory plot (s), thesis Fig. 29.
 const TRAJECTORY_SPAN: f64 = 0.15;
 
 fn fmt(x: f64) -> String {
@@ -123,63 +79,6 @@ fn fmt(x: f64) -> String {
 /// Time of the first snapshot of the trajectory span ending at `t_last` (s).
 fn recent_start(chosen: &[&Entry], t_last: f64) -> f64 {
     chosen.iter().map(|e| e.time).find(|&t| t >= t_last - TRAJECTORY_SPAN - 1e-9).unwrap_or(t_last)
-}
-
-/// A value of a run's `summary.csv` (quantity,value,unit), if present and finite.
-fn summary_value(dir: &Path, quantity: &str) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join("summary.csv")).ok()?;
-    let prefix = format!("{quantity},");
-    text.lines().find(|l| l.starts_with(&prefix))?.split(',').nth(1)?.parse::<f64>().ok().filter(|v| v.is_finite())
-}
-
-/// The snapshots of the steady discharge of the run in `dir`: those taken while discharging, from
-/// the opening plus the scene's `discharge.transient` on (at least 8).
-pub(crate) fn steady_snapshots(dir: &Path, scene: &Scene) -> Result<Vec<Entry>, Error> {
-    let index = read_index(&dir.join("snapshots").join("index.csv"))?;
-    let first_open = index.iter().find(|e| e.phase == "discharging").map(|e| e.time).ok_or_else(|| {
-        Error::invalid(
-            "run",
-            dir.display(),
-            "a run with snapshots of the discharge (it never opened, or has no snapshots)",
-        )
-    })?;
-    // The opening time from the run's summary; without one, the first snapshot of the discharge.
-    let t_open = summary_value(dir, "opening_time").unwrap_or(first_open);
-    let start = t_open + scene.discharge.transient;
-    let chosen: Vec<Entry> = index.into_iter().filter(|e| e.phase == "discharging" && e.time >= start - 1e-9).collect();
-    if chosen.len() < 8 {
-        return Err(Error::invalid(
-            "run",
-            dir.display(),
-            &format!("at least 8 snapshots of the steady discharge (after t = {start:.3} s); it has {}", chosen.len()),
-        ));
-    }
-    Ok(chosen)
-}
-
-/// The free-surface crop (m) over the snapshots `chosen`. The surface height at distance r from
-/// the axis is the highest grain centre in the ring [r, r + 2R); the crop is 4R below the lowest
-/// such height over the rings and the snapshots, so that no window sees the grains landing after
-/// reinsertion.
-pub(crate) fn free_surface_crop(dir: &Path, chosen: &[Entry], scene: &Scene) -> Result<f64, Error> {
-    let c = scene.container();
-    let r = scene.grains.radius;
-    let ring = 2.0 * r;
-    let rings = (c.top_radius / ring).ceil() as usize + 1;
-    let mut z_crop = f64::INFINITY;
-    for e in chosen {
-        let p = dir.join("snapshots").join(format!("grains_{:06}.parquet", e.index));
-        let (names, cols) = snapshot::read_table(&p)?;
-        let x = vectors(&names, &cols, ["x_m", "y_m", "z_m"], &p)?;
-        let mut surface = vec![f64::NEG_INFINITY; rings];
-        for q in x.iter().filter(|q| q.z > c.z_orifice) {
-            let k = (((q.x * q.x + q.y * q.y).sqrt() / ring) as usize).min(rings - 1);
-            surface[k] = surface[k].max(q.z);
-        }
-        let lowest = surface.iter().copied().filter(|z| z.is_finite()).fold(f64::INFINITY, f64::min);
-        z_crop = z_crop.min(lowest);
-    }
-    Ok(z_crop - 4.0 * r)
 }
 
 /// Analyse the run in `dir`; write `dir/analysis/*.csv` and `dir/analysis/report.md`.

@@ -87,6 +87,19 @@ pub struct CundallStrackLuding {
     pub rotation: SpringRotation,
 }
 
+impl CundallStrackLuding {
+    /// No friction (μ_s = μ_d = 0, k_t = 1 N/m, γ_t = 0), with the default readings: for tests
+    /// against formulas for smooth spheres.
+    pub const FRICTIONLESS: Self = Self {
+        mu_static: 0.0,
+        mu_dynamic: 0.0,
+        stiffness: 1.0,
+        damping: 0.0,
+        slip: SlipRule::Hysteresis,
+        rotation: SpringRotation::KeepLength,
+    };
+}
+
 /// Readings of the switch between the static and the dynamic regime of thesis eq. 4.18. The
 /// thesis states the test `F_s > μ_s F_n` and the sliding force `μ_d F_n` (eq. 4.16), not which
 /// test a contact already sliding passes, nor the spring's length while it slides.
