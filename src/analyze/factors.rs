@@ -312,6 +312,14 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
     Ok(rows)
 }
 
+/// [`factors`] with the thesis' window sizes ([`super::Options::default`]) over the first `span`
+/// seconds (s) of the steady window and over all of it: what `sablier analyze --factors` and the
+/// studies write.
+pub fn factors_default(dir: &Path, span: f64) -> Result<Vec<Row>, Error> {
+    let o = super::Options::default();
+    factors(dir, &[span, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)
+}
+
 /// The rows as CSV (values and errors in adjacent columns).
 pub fn table(rows: &[Row]) -> String {
     let mut s = String::from(

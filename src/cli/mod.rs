@@ -10,14 +10,7 @@ pub fn analyze_factors(run: &Path, span: f64) -> Result<i32, Error> {
     if !(span > 0.0 && span.is_finite()) {
         return Err(Error::invalid("--span", span, "a finite time > 0 s"));
     }
-    let o = sablier::analyze::Options::default();
-    let rows = sablier::analyze::factors::factors(
-        run,
-        &[span, f64::INFINITY],
-        o.profile_window,
-        o.profile_step,
-        o.field_cell,
-    )?;
+    let rows = sablier::analyze::factors::factors_default(run, span)?;
     let pm = |v: sablier::analyze::factors::Value| format!("{:.3}±{:.3}", v.value, v.error);
     println!(
         "{:<15} {:>13} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",

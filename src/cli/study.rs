@@ -131,9 +131,8 @@ pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: boo
 
 /// The full analysis and the factor table of one finished case.
 fn analyse(dir: &Path) -> Result<(), Error> {
-    let o = sablier::analyze::Options::default();
-    sablier::analyze::analyze(dir, &o)?;
-    sablier::analyze::factors::factors(dir, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)?;
+    sablier::analyze::analyze(dir, &sablier::analyze::Options::default())?;
+    sablier::analyze::factors::factors_default(dir, 2.0)?;
     println!("analysed {}", dir.display());
     Ok(())
 }
@@ -155,14 +154,7 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
     for (k, run) in runs.iter().enumerate() {
         let csv = run.join("analysis").join("factors.csv");
         if !csv.exists() || !run.join("analysis").join("factors_profiles.csv").exists() {
-            let o = sablier::analyze::Options::default();
-            sablier::analyze::factors::factors(
-                run,
-                &[2.0, f64::INFINITY],
-                o.profile_window,
-                o.profile_step,
-                o.field_cell,
-            )?;
+            sablier::analyze::factors::factors_default(run, 2.0)?;
         }
         let name = run.file_name().map_or(run.display().to_string(), |n| n.to_string_lossy().into_owned());
         let text = read(&csv)?;
@@ -212,13 +204,12 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         let prof = read(&run.join("analysis").join("factors_profiles.csv"))?;
         let mut pl = prof.lines();
         let ph: Vec<&str> = pl.next().unwrap_or_default().split(',').collect();
-        let (vi, ei) = (ph.iter().position(|h| *h == "i_lmf_today"), ph.iter().position(|h| *h == "i_lmf_err_today"));
-        let (mut points, mut errors) = (Vec::new(), Vec::new());
+        let vi = ph.iter().position(|h| *h == "i_lmf_today");
+        let mut points = Vec::new();
         for l in pl {
             let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
-            if let (Some(vi), Some(ei)) = (vi, ei) {
+            if let Some(vi) = vi {
                 points.push((f[0], f[vi]));
-                errors.push(f[ei]);
             }
         }
         // A running average over 5 windows (10 mm), as the thesis smooths α (§6.1): the centre
@@ -232,7 +223,6 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
             markers: false,
             errors: Vec::new(),
         });
-        let _ = errors;
     }
     let md = format!(
         "# Factor table\n\nWritten by `sablier study factors {} --out {}`.\n\n## Today's windows, both spans\n\n{table}\n\
