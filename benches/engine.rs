@@ -21,14 +21,14 @@ fn geometries() -> Vec<ContactGeometry> {
             let b = (k as f64 * 0.414_213_562_37).fract() * std::f64::consts::PI;
             let normal = Vec3::new(b.sin() * a.cos(), b.sin() * a.sin(), b.cos());
             let t = normal.cross(&Vec3::new(0.3, 0.5, 0.8)).normalize();
-            ContactGeometry {
+            ContactGeometry::pair(
                 normal,
-                overlap: 3e-5 * ((k % 97) as f64 + 1.0) / 97.0,
-                overlap_rate: 0.01 * (((k % 13) as f64) - 6.0),
-                tangential_velocity: t * (0.002 * ((k % 7) as f64)),
-                r_eff: 2.5e-3,
-                m_eff: 2.1e-3,
-            }
+                3e-5 * ((k % 97) as f64 + 1.0) / 97.0,
+                0.01 * (((k % 13) as f64) - 6.0),
+                t * (0.002 * ((k % 7) as f64)),
+                2.5e-3,
+                2.1e-3,
+            )
         })
         .collect()
 }

@@ -672,9 +672,8 @@ pub fn hopper_accuracy(
         scene.output.checkpoint_interval = 0.0;
         let limit = scene.advice()?.limit;
         let dt = factor * limit;
-        let Law::Thesis(law) = scene.law() else { unreachable!("the built-in scene has the thesis law") };
         let start = Instant::now();
-        let mut run = Run::new(scene, law, dt)?;
+        let mut run = Run::<ThesisContact>::new(scene, dt)?;
         let c = run.container.clone();
         let r = run.scene.grains.radius;
         let mut prof = Profiles::new(WallPath::of(&c), 6e-3, 2e-3, c.z_cone_top);

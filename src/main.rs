@@ -5,10 +5,11 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use sablier::Error;
 use sablier::contact::ContactLaw;
+use sablier::contact::{LiggghtsHertzHistory, ThesisContact};
 use sablier::io::RunWriter;
-use sablier::io::checkpoint::{self, AnyRun, LawTag};
+use sablier::io::checkpoint::{self, AnyRun};
 use sablier::run::{Phase, Run};
-use sablier::scene::{Law, Scene};
+use sablier::scene::{Law, Scene, SceneLaw};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -627,8 +628,7 @@ fn bench(grains: usize, warmup: u64, steps: u64) -> Result<i32, Error> {
         ..Scene::default()
     };
     let dt = scene.time_step()?;
-    let Law::Thesis(law) = scene.law() else { unreachable!("the default scene has the thesis law") };
-    let mut base = Run::new(scene, law, dt)?;
+    let mut base = Run::<ThesisContact>::new(scene, dt)?;
     for _ in 0..warmup {
         base.step()?;
     }
@@ -1073,13 +1073,13 @@ fn new_run(
         println!("{advice}");
     }
     match scene.law() {
-        Law::Thesis(l) => {
-            let run = Run::new(scene, l, dt)?;
+        Law::Thesis(_) => {
+            let run = Run::<ThesisContact>::new(scene, dt)?;
             let writer = RunWriter::create(&dir, &run, false)?;
             drive(run, writer, quiet, &mut log)
         }
-        Law::Liggghts(l) => {
-            let run = Run::new(scene, l, dt)?;
+        Law::Liggghts(_) => {
+            let run = Run::<LiggghtsHertzHistory>::new(scene, dt)?;
             let writer = RunWriter::create(&dir, &run, false)?;
             drive(run, writer, quiet, &mut log)
         }
@@ -1106,12 +1106,7 @@ fn append_log(dir: &Path, text: &str) {
     }
 }
 
-fn drive<L: ContactLaw + LawTag>(
-    mut run: Run<L>,
-    mut writer: RunWriter,
-    quiet: bool,
-    log: &mut String,
-) -> Result<i32, Error> {
+fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: &mut String) -> Result<i32, Error> {
     static HANDLER: std::sync::Once = std::sync::Once::new();
     // One handler per process, for every run it drives (a study drives several).
     HANDLER.call_once(|| {

@@ -10,7 +10,7 @@
 use crate::contact::ContactLaw;
 use crate::measure::discharge::{self, OutflowCounter, SteadyRate};
 use crate::particles::uniform_radii;
-use crate::scene::{Container, Scene, fill, reinsert};
+use crate::scene::{Container, Scene, SceneLaw, fill, reinsert};
 use crate::{Error, Particles, Vec3, World};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -93,7 +93,7 @@ fn steps_of(interval: f64, dt: f64) -> u64 {
 
 /// A run in progress.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(bound = "L: ContactLaw")]
+#[serde(bound(serialize = "L: ContactLaw", deserialize = "L: ContactLaw + Default"))]
 pub struct Run<L: ContactLaw> {
     /// The scene, as validated (serialised as its TOML text, [`crate::scene::as_toml`]).
     #[serde(with = "crate::scene::as_toml")]
@@ -122,11 +122,13 @@ pub struct Run<L: ContactLaw> {
     every: Every,
 }
 
-impl<L: ContactLaw> Run<L> {
+impl<L: SceneLaw> Run<L> {
     /// Validate the scene, place the grains with the orifice closed and build the world with the
-    /// time step `dt` (s) and the contact law `law`.
-    pub fn new(scene: Scene, law: L, dt: f64) -> Result<Self, Error> {
+    /// time step `dt` (s) and the scene's laws ([`Scene::laws`]; an error if the scene's law is not
+    /// an `L`).
+    pub fn new(scene: Scene, dt: f64) -> Result<Self, Error> {
         scene.validate()?;
+        let (law, wall_law) = scene.laws::<L>()?;
         let container = scene.container();
         let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
         let g = &scene.grains;
@@ -180,8 +182,7 @@ impl<L: ContactLaw> Run<L> {
             scene.integrator(),
             scene.skin(),
         )?;
-        let (mu_static, mu_dynamic) = scene.wall_friction();
-        world = world.with_wall_law(law.with_friction(mu_static, mu_dynamic));
+        world = world.with_wall_law(wall_law);
         if let Some(c) = clumps {
             world = world.with_clumps(c)?;
         }

@@ -283,6 +283,30 @@ impl PreparedShape {
         }
     }
 
+    /// The rate of change `ṅ` (1/s) of the contact normal [`Self::contact`] gives a grain centred at
+    /// `c` (m) that moves at `v` (m/s), with `normal` that contact's normal: zero on a plane or a
+    /// disc; on the cone and the cylinder the normal turns with the grain's azimuth; at the orifice
+    /// edge it turns about the virtual grain's centre, which also follows the azimuth. Used by the
+    /// spring of thesis Fig. 9 ([`crate::contact::SpringReference::ContactPoint`]).
+    pub fn normal_rate(&self, c: &Vec3, v: &Vec3, normal: &Vec3) -> Vec3 {
+        let (er, r) = radial(c);
+        // The rate of the radial unit vector, (v·e_φ / r) e_φ; zero on the axis (no azimuth there).
+        let er_rate = || {
+            let ephi = Vec3::new(-er.y, er.x, 0.0);
+            if r > 0.0 { ephi * (v.dot(&ephi) / r) } else { Vec3::zeros() }
+        };
+        match *self {
+            PreparedShape::Plane { .. } | PreparedShape::Disc { .. } => Vec3::zeros(),
+            PreparedShape::Cone { sin, .. } => er_rate() * sin,
+            PreparedShape::Cylinder { .. } => er_rate(),
+            PreparedShape::OrificeEdge { rc, zc, .. } => {
+                let dist = ((rc - r).powi(2) + (zc - c.z).powi(2)).sqrt();
+                let w = er_rate() * rc - v;
+                (w - normal * normal.dot(&w)) / dist
+            }
+        }
+    }
+
     /// A lower bound on the distance from the surface of a sphere of `radius` (m) centred at `c`
     /// to this wall (m); negative when they overlap. Used to build the wall candidate lists.
     pub fn gap(&self, c: &Vec3, radius: f64) -> f64 {
@@ -334,6 +358,38 @@ impl PreparedShape {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `normal_rate` is the time derivative of the contact normal: against a central finite
+    /// difference of [`PreparedShape::contact`]'s normal over ±1e-7 s along an oblique velocity, on
+    /// every curved wall of a hopper and a silo and at the edge (the difference's error is O(dt²),
+    /// ~1e-9 of ṅ here, so 1e-6 relative leaves room for rounding).
+    #[test]
+    fn normal_rate_is_the_derivative_of_the_normal() {
+        let r = 5e-3;
+        let v = Vec3::new(0.3, -0.7, -0.4);
+        let [cone, edge, _] = WallShape::hopper(std::f64::consts::FRAC_PI_3, 0.04, 0.2, 2.5e-3);
+        let (sin, cos) = std::f64::consts::FRAC_PI_3.sin_cos();
+        // A grain on the cone: foot at t = 0.08 m, 1 mm overlap, at azimuth 40°.
+        let (t, s) = (0.08, r - 1e-3);
+        let (rr, z) = (t * cos - s * sin, t * sin + s * cos);
+        let az = 40f64.to_radians();
+        let on_cone = Vec3::new(rr * az.cos(), rr * az.sin(), z);
+        // A grain touching the edge from inside the orifice, just below the rim.
+        let on_edge = Vec3::new(0.017 * az.cos(), 0.017 * az.sin(), 0.02 * std::f64::consts::FRAC_PI_3.tan() - 0.004);
+        let cylinder = WallShape::Cylinder { radius: 0.05, z_min: 0.0, z_max: 1.0 };
+        let on_cylinder = Vec3::new(0.046 * az.cos(), 0.046 * az.sin(), 0.3);
+        for (shape, c) in [(cone.shape, on_cone), (edge.shape, on_edge), (cylinder, on_cylinder)] {
+            let w = PreparedShape::new(&shape);
+            let n = |x: &Vec3| w.contact(x, r).expect("in contact").normal;
+            let h = 1e-7;
+            let fd = (n(&(c + v * h)) - n(&(c - v * h))) / (2.0 * h);
+            let rate = w.normal_rate(&c, &v, &n(&c));
+            assert!(fd.norm() > 1.0, "{shape:?}: a turning normal ({})", fd.norm());
+            assert!((rate - fd).norm() <= 1e-6 * fd.norm(), "{shape:?}: {rate:?} against {fd:?}");
+        }
+        let plane = PreparedShape::new(&WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() });
+        assert_eq!(plane.normal_rate(&Vec3::new(0.1, 0.2, 1e-3), &v, &-Vec3::z()), Vec3::zeros());
+    }
 
     /// The disc of a flat-bottomed silo's orifice pushes a grain resting on it up with the overlap
     /// of a plane, and ignores a grain of the same height beside the orifice, which the floor (the

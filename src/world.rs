@@ -96,19 +96,22 @@ pub struct ContactRecord {
 
 /// A simulation: grains, walls, the contact law, gravity, the integrator and its time step.
 ///
-/// It serialises completely (for checkpoints), except the per-slot scratch of the last force
-/// evaluation; call [`World::restore_scratch`] after deserialising.
+/// It serialises completely (for checkpoints), except its two laws, which come back as
+/// `L::default()` (a [`crate::run::Run`] sets them again from its scene), and the per-slot scratch
+/// of the last force evaluation; call [`World::restore_scratch`] after deserialising.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(bound = "L: ContactLaw")]
+#[serde(bound(serialize = "L: ContactLaw", deserialize = "L: ContactLaw + Default"))]
 pub struct World<L: ContactLaw> {
     /// The grains.
     pub particles: Particles,
     /// The walls.
     pub walls: Vec<Wall>,
-    /// The contact law of grain-grain contacts.
+    /// The contact law of grain-grain contacts (not serialised).
+    #[serde(skip)]
     pub law: L,
     /// The contact law of grain-wall contacts: `law` unless set apart ([`World::with_wall_law`],
-    /// e.g. a wall friction other than the grains').
+    /// e.g. a wall friction other than the grains'); not serialised.
+    #[serde(skip)]
     pub wall_law: L,
     /// Gravitational acceleration (m/s²); the thesis uses `(0, 0, −10)`.
     pub gravity: Vec3,
@@ -970,7 +973,7 @@ fn wall_contact<L: ContactLaw>(
     hist: &mut TangentialHistory,
     dt: f64,
 ) -> SlotOut {
-    let Some(c) = wall.and_then(|w| w.contact(&a.x, a.r)) else {
+    let Some((shape, c)) = wall.and_then(|w| w.contact(&a.x, a.r).map(|c| (w, c))) else {
         if L::HAS_HISTORY {
             *hist = TangentialHistory::NEW;
         }
@@ -979,11 +982,20 @@ fn wall_contact<L: ContactLaw>(
     let lever = a.r - 0.5 * c.overlap;
     let zero = Vec3::zeros();
     let (rate, vt) = relative_kinematics(&c.normal, lever, 0.0, &a.v, &zero, &a.w, &zero);
+    // The grain's material point at the contact relative to the contact point (thesis Fig. 9):
+    // its spin about the centre, less the turning of the normal. Only read under that reading.
+    let contact_point_velocity = if law.reads_contact_point_velocity() {
+        let u = (a.w.cross(&c.normal) - shape.normal_rate(&a.x, &a.v, &c.normal)) * lever;
+        u - c.normal * c.normal.dot(&u)
+    } else {
+        zero
+    };
     let g = ContactGeometry {
         normal: c.normal,
         overlap: c.overlap,
         overlap_rate: rate,
         tangential_velocity: vt,
+        contact_point_velocity,
         r_eff: c.r_eff,
         m_eff: a.m,
     };

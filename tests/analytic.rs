@@ -404,6 +404,30 @@ fn sphere_on_incline_rolls_or_slides() {
     assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
 }
 
+/// The spring of thesis Fig. 9 at a wall (`model.spring = "contact_point"`) joins the grain's
+/// material point to the contact point, so it stretches only as the grain turns. Without the
+/// damping term (γ_t = 0), a sphere released at rest on a 30° incline never turns (no tangential
+/// force, no torque) and slides down frictionless at g sin θ, where the relative spring (the
+/// default) makes it roll at (5/7) g sin θ. Tolerance 1 % as above.
+#[test]
+fn contact_point_spring_lets_a_non_turning_sphere_slide_freely() {
+    use sablier::contact::SpringReference;
+    let g = 10.0f64;
+    let theta = 30f64.to_radians();
+    let undamped = |reference| ThesisContact {
+        tangential: CundallStrackLuding { damping: 0.0, reference, ..ThesisContact::THESIS.tangential },
+        ..ThesisContact::THESIS
+    };
+    let a = incline_acceleration(undamped(SpringReference::ContactPoint), theta);
+    let expected = g * theta.sin();
+    println!("contact-point spring: a = {a:.5} vs g sin θ = {expected:.5}");
+    assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
+    let a = incline_acceleration(undamped(SpringReference::Relative), theta);
+    let expected = 5.0 / 7.0 * g * theta.sin();
+    println!("relative spring: a = {a:.5} vs (5/7) g sin θ = {expected:.5}");
+    assert!((a / expected - 1.0).abs() < 0.01, "{a} vs {expected}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Clumps: the intermediate-axis (Dzhanibekov) instability of an asymmetric clump
 

@@ -173,7 +173,7 @@ fn colliding_trimers_conserve_momentum_and_members_never_touch() {
 #[test]
 fn dimer_hopper_fills_discharges_and_reinserts() {
     use sablier::run::Run;
-    use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, Shape};
+    use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Output, Scene, Shape};
     let scene = Scene {
         grains: Grains { count: 120, shape: Shape::Dimer, ..Grains::default() },
         geometry: Geometry { orifice_diameter: 0.08, ..Geometry::default() },
@@ -189,8 +189,7 @@ fn dimer_hopper_fills_discharges_and_reinserts() {
         ..Scene::default()
     };
     let dt = scene.time_step().unwrap();
-    let Law::Thesis(law) = scene.law() else { panic!("thesis law expected") };
-    let mut run = Run::new(scene.clone(), law, dt).unwrap();
+    let mut run = Run::<ThesisContact>::new(scene.clone(), dt).unwrap();
     let check_members = |run: &Run<ThesisContact>| {
         let w = &run.world;
         let c = w.clumps.as_ref().expect("clumps");

@@ -3,8 +3,9 @@
 //! (contacts are computed into their own slots and summed per grain in a fixed order; the fill
 //! and the reinsertion draw from the scene's seeded generator, serially).
 
+use sablier::contact::ThesisContact;
 use sablier::run::Run;
-use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Law, Output, Scene, Shape};
+use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Output, Scene, Shape};
 
 /// The final positions, velocities and angular velocities, and what the run recorded (energy rows,
 /// outflow bins, grains reinserted, snapshot entries), of the small discharge below on `threads`,
@@ -34,8 +35,7 @@ fn final_state(threads: usize, shape: Shape, chunk: u64) -> (Vec<u64>, String) {
             ..Scene::default()
         };
         let dt = scene.time_step().unwrap();
-        let Law::Thesis(law) = scene.law() else { unreachable!() };
-        let mut run = Run::new(scene, law, dt).unwrap();
+        let mut run = Run::<ThesisContact>::new(scene, dt).unwrap();
         while !run.finished() {
             if chunk == 1 { run.step() } else { run.steps(chunk) }.unwrap();
         }

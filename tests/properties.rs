@@ -22,6 +22,7 @@ const STIFF: ThesisContact = ThesisContact {
         damping: 0.1,
         slip: sablier::contact::SlipRule::Hysteresis,
         rotation: sablier::contact::SpringRotation::KeepLength,
+        reference: sablier::contact::SpringReference::Relative,
     },
     ..ThesisContact::THESIS
 };
@@ -82,14 +83,7 @@ proptest! {
         use sablier::contact::{ContactGeometry, TangentialHistory};
         let n = Vec3::new(0.3, -0.4, 0.866).normalize();
         let law = LiggghtsHertzHistory { limit_force: limit, ..LiggghtsHertzHistory::from_material(1.485e8, 0.1, e, mu) };
-        let g = ContactGeometry {
-            normal: n,
-            overlap,
-            overlap_rate: rate,
-            tangential_velocity: vt - n * n.dot(&vt),
-            r_eff,
-            m_eff,
-        };
+        let g = ContactGeometry::pair(n, overlap, rate, vt - n * n.dot(&vt), r_eff, m_eff);
         let h0 = TangentialHistory::new(spring - n * n.dot(&spring), false);
         let (mut h1, mut h2) = (h0, h0);
         let a = law.force(&g, &mut h1, 1e-6);
@@ -558,19 +552,20 @@ proptest! {
         let cases: Vec<(ContactGeometry, TangentialHistory)> = seeds
             .iter()
             .map(|&(overlap, rate, vt, spring, sliding)| {
-                let g = ContactGeometry {
-                    normal: n, overlap, overlap_rate: rate, tangential_velocity: vt - n * n.dot(&vt), r_eff, m_eff,
-                };
+                let g = ContactGeometry::pair(n, overlap, rate, vt - n * n.dot(&vt), r_eff, m_eff);
                 (g, TangentialHistory::new(spring - n * n.dot(&spring), sliding))
             })
             .collect();
         check(ThesisContact::THESIS, &cases)?;
         check(STIFF, &cases)?;
         // Every reading of eq. 4.18's switch and of the spring's rotation.
-        use sablier::contact::{SlipRule, SpringRotation};
+        use sablier::contact::{SlipRule, SpringReference, SpringRotation};
         for slip in [SlipRule::Hysteresis, SlipRule::ResetToDynamic, SlipRule::CapAtStatic] {
             for rotation in [SpringRotation::KeepLength, SpringRotation::Project] {
-                check(ThesisContact { tangential: CundallStrackLuding { slip, rotation, ..STIFF.tangential }, ..STIFF }, &cases)?;
+                for reference in [SpringReference::Relative, SpringReference::ContactPoint] {
+                    let tangential = CundallStrackLuding { slip, rotation, reference, ..STIFF.tangential };
+                    check(ThesisContact { tangential, ..STIFF }, &cases)?;
+                }
             }
         }
         check(LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6), &cases)?;

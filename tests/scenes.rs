@@ -5,9 +5,7 @@ use rand::SeedableRng;
 use sablier::contact::ThesisContact;
 use sablier::io::checkpoint::{self, AnyRun};
 use sablier::run::{Phase, Run};
-use sablier::scene::{
-    Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Law, Output, Scene, reinsert,
-};
+use sablier::scene::{Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Output, Scene, reinsert};
 use sablier::{Error, Particles, Vec3};
 
 /// A small, fast scene: 150 grains dropped by random fill into a wide-orifice hopper (D = 12R),
@@ -32,8 +30,7 @@ fn small_scene() -> Scene {
 
 fn thesis_run(scene: Scene) -> Run<ThesisContact> {
     let dt = scene.time_step().unwrap();
-    let Law::Thesis(law) = scene.law() else { panic!("thesis law expected") };
-    Run::new(scene, law, dt).unwrap()
+    Run::new(scene, dt).unwrap()
 }
 
 fn state_bits(r: &Run<ThesisContact>) -> Vec<u64> {
@@ -400,9 +397,11 @@ fn shipped_scenes_are_valid() {
     assert!(count >= 14, "expected the thesis cases, found {count} scenes");
 }
 
-/// Checkpoint format 5 stores the scene as TOML text: it reads back to the same run; formats 3 and
-/// 4 (the scene field by field) are refused with a message naming the sablier that reads them, and
-/// a later version is refused naming the version read.
+/// Checkpoint format 6 stores the scene as TOML text and no law: it reads back to the same run,
+/// its laws taken from its scene (a law changed in memory before writing comes back as the scene
+/// says); formats 3 and 4 (the scene field by field) and 5 (the laws field by field) are refused
+/// with a message naming the sablier that reads them, and a later version is refused naming the
+/// version read.
 #[test]
 fn older_checkpoint_formats_are_refused_by_name() {
     let mut run = thesis_run(small_scene());
@@ -419,18 +418,26 @@ fn older_checkpoint_formats_are_refused_by_name() {
         bytes.extend_from_slice(payload);
         bytes
     };
-    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v5").unwrap() else {
+    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v6").unwrap() else {
         panic!("thesis")
     };
     assert_eq!(new.world.neighbours.reach(), run.world.neighbours.reach());
     assert_eq!(new.scene, run.scene, "the scene reads back from its text exactly");
     assert_eq!(new.world.particles.position, run.world.particles.position);
-    for old in [3, 4] {
+    assert_eq!(new.world.law, run.world.law);
+    let mut tampered = run.clone();
+    tampered.world.law.tangential.stiffness = 1234.0;
+    tampered.world.wall_law.tangential.mu_static = 0.01;
+    let AnyRun::Thesis(back) = checkpoint::from_bytes(&checkpoint::to_bytes(&tampered), "v6").unwrap() else {
+        panic!("thesis")
+    };
+    assert_eq!((back.world.law, back.world.wall_law), run.scene.laws::<ThesisContact>().unwrap(), "the scene's laws");
+    for (old, commit) in [(3, "e59b15b"), (4, "e59b15b"), (5, "7f881da")] {
         let bytes = header(old, &bincode::serialize(&run).unwrap());
         let Err(e) = checkpoint::from_bytes(&bytes, "old") else { panic!("version {old} must be refused") };
-        assert!(e.to_string().contains(&format!("format version {old}")) && e.to_string().contains("e59b15b"), "{e}");
+        assert!(e.to_string().contains(&format!("format version {old}")) && e.to_string().contains(commit), "{e}");
     }
-    let v6 = header(6, &bincode::serialize(&run).unwrap());
-    let Err(e) = checkpoint::from_bytes(&v6, "v6") else { panic!("a version 6 file must be refused") };
-    assert!(e.to_string().contains("versions 5 to 5"), "{e}");
+    let v7 = header(7, &bincode::serialize(&run).unwrap());
+    let Err(e) = checkpoint::from_bytes(&v7, "v7") else { panic!("a version 7 file must be refused") };
+    assert!(e.to_string().contains("versions 6 to 6"), "{e}");
 }

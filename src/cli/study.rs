@@ -248,7 +248,7 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sablier::scene::{Discharge, Fill, FillMethod, Grains, Law, Scene};
+    use sablier::scene::{Discharge, Fill, FillMethod, Grains, Scene};
 
     /// A case is new without a folder, started again without a checkpoint, resumed from an
     /// unfinished checkpoint at its time, and done once the checkpoint says the discharge is over.
@@ -270,9 +270,8 @@ mod tests {
             discharge: Discharge { duration: 0.002, transient: 0.0, ..Discharge::default() },
             ..Scene::default()
         };
-        let Law::Thesis(law) = scene.law() else { panic!("thesis law") };
         let dt = scene.time_step().unwrap();
-        let mut run = sablier::run::Run::new(scene, law, dt).unwrap();
+        let mut run = sablier::run::Run::<sablier::contact::ThesisContact>::new(scene, dt).unwrap();
         run.steps(10).unwrap();
         checkpoint::write(&dir.join("checkpoint.bin"), &run).unwrap();
         assert_eq!(status(&dir).unwrap(), Status::Resume(run.world.time));

@@ -12,7 +12,7 @@ pub mod normal;
 pub mod tangential;
 
 pub use normal::{EffectiveModulus, HertzCoefficient};
-pub use tangential::{CundallStrackLuding, SlipRule, SpringRotation, TangentialHistory};
+pub use tangential::{CundallStrackLuding, SlipRule, SpringReference, SpringRotation, TangentialHistory};
 
 pub mod lanes;
 use lanes::{Lane, LaneGeometry, LaneHistory, V3};
@@ -31,10 +31,33 @@ pub struct ContactGeometry {
     pub overlap_rate: f64,
     /// Velocity of `i`'s surface relative to `j`'s at the contact point, tangential part (m/s).
     pub tangential_velocity: Vec3,
+    /// The rate of the spring of thesis Fig. 9 ([`SpringReference::ContactPoint`]), tangential part
+    /// (m/s): at a wall, the velocity of `i`'s material point at the contact relative to the
+    /// contact point, `a_i (ω_i × n − ṅ)`; for a pair, the mean of the two grains' such springs,
+    /// `v_t/2` ([`ContactGeometry::pair`]).
+    pub contact_point_velocity: Vec3,
     /// Effective radius `R* = (1/R_i + 1/R_j)^{-1}` (m); `R_i` at a plane wall.
     pub r_eff: f64,
     /// Effective mass `m* = (1/m_i + 1/m_j)^{-1}` (kg); `m_i` at a wall.
     pub m_eff: f64,
+}
+
+impl ContactGeometry {
+    /// The geometry of a contact between two grains: normal, overlap (m), overlap rate (m/s),
+    /// relative tangential velocity `v_t` (m/s), `R*` (m), `m*` (kg); the contact-point spring rate
+    /// is `v_t/2` ([`SpringReference::ContactPoint`]).
+    #[inline]
+    pub fn pair(
+        normal: Vec3,
+        overlap: f64,
+        overlap_rate: f64,
+        tangential_velocity: Vec3,
+        r_eff: f64,
+        m_eff: f64,
+    ) -> Self {
+        let contact_point_velocity = tangential_velocity * 0.5;
+        Self { normal, overlap, overlap_rate, tangential_velocity, contact_point_velocity, r_eff, m_eff }
+    }
 }
 
 /// The force of one contact.
@@ -74,14 +97,14 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
         let mut fn_ = T::splat(0.0);
         let mut ft = V3::<T>::zero();
         for k in 0..T::LANES {
-            let one = ContactGeometry {
-                normal: g.normal.get(k),
-                overlap: g.overlap.get(k),
-                overlap_rate: g.overlap_rate.get(k),
-                tangential_velocity: g.tangential_velocity.get(k),
-                r_eff: g.r_eff.get(k),
-                m_eff: g.m_eff.get(k),
-            };
+            let one = ContactGeometry::pair(
+                g.normal.get(k),
+                g.overlap.get(k),
+                g.overlap_rate.get(k),
+                g.tangential_velocity.get(k),
+                g.r_eff.get(k),
+                g.m_eff.get(k),
+            );
             let mut hist = TangentialHistory::new(h.spring.get(k), T::mask_get(h.sliding, k));
             let f = if one.overlap > 0.0 { self.force(&one, &mut hist, dt) } else { ContactForce::default() };
             fn_.set(k, f.normal);
@@ -90,6 +113,13 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
             T::mask_set(&mut h.sliding, k, hist.sliding);
         }
         (fn_, ft)
+    }
+
+    /// Whether the law reads [`ContactGeometry::contact_point_velocity`]; the wall contacts compute
+    /// it only then.
+    #[inline]
+    fn reads_contact_point_velocity(&self) -> bool {
+        false
     }
 
     /// The same law with the friction coefficients `mu_static`, `mu_dynamic` (for a wall friction
@@ -142,8 +172,16 @@ impl ThesisContact {
             damping: 0.1,
             slip: SlipRule::Hysteresis,
             rotation: SpringRotation::KeepLength,
+            reference: SpringReference::Relative,
         },
     };
+}
+
+/// The thesis' parameters ([`ThesisContact::THESIS`]).
+impl Default for ThesisContact {
+    fn default() -> Self {
+        Self::THESIS
+    }
 }
 
 impl ContactLaw for ThesisContact {
@@ -151,7 +189,12 @@ impl ContactLaw for ThesisContact {
     #[inline(always)]
     fn force(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
         let fn_ = normal::kuwabara_kono(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
-        let ft = tangential::cundall_strack_luding(&self.tangential, &g.normal, &g.tangential_velocity, fn_, dt, h);
+        let rate = match self.tangential.reference {
+            SpringReference::Relative => &g.tangential_velocity,
+            SpringReference::ContactPoint => &g.contact_point_velocity,
+        };
+        let ft =
+            tangential::cundall_strack_luding(&self.tangential, &g.normal, &g.tangential_velocity, rate, fn_, dt, h);
         ContactForce { normal: fn_, tangential: ft }
     }
 
@@ -159,9 +202,19 @@ impl ContactLaw for ThesisContact {
     #[inline(always)]
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
         let fn_ = normal::kuwabara_kono_lanes(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
-        let ft =
-            tangential::cundall_strack_luding_lanes(&self.tangential, &g.normal, &g.tangential_velocity, fn_, dt, h);
+        // Lanes hold pairs only: the contact-point rate of a pair is v_t/2 (ContactGeometry::pair).
+        let vt = &g.tangential_velocity;
+        let rate = match self.tangential.reference {
+            SpringReference::Relative => *vt,
+            SpringReference::ContactPoint => vt.scale(T::splat(0.5)),
+        };
+        let ft = tangential::cundall_strack_luding_lanes(&self.tangential, &g.normal, vt, &rate, fn_, dt, h);
         (fn_, ft)
+    }
+
+    #[inline]
+    fn reads_contact_point_velocity(&self) -> bool {
+        self.tangential.reference == SpringReference::ContactPoint
     }
 
     fn with_friction(mut self, mu_static: f64, mu_dynamic: f64) -> Self {
@@ -194,6 +247,13 @@ impl LiggghtsHertzHistory {
         let y_star = EffectiveModulus::of_pair(young, nu, young, nu);
         let g_inv = 2.0 * 2.0 * (2.0 - nu) * (1.0 + nu) / young;
         Self { y_star, g_star: 1.0 / g_inv, beta: normal::liggghts_beta(restitution), mu, limit_force: false }
+    }
+}
+
+/// The scene defaults of `model.kind = "liggghts"`: Y = 1.485e8 Pa, ν = 0.1, e = 0.5, μ = 0.6.
+impl Default for LiggghtsHertzHistory {
+    fn default() -> Self {
+        Self::from_material(1.485e8, 0.1, 0.5, 0.6)
     }
 }
 
@@ -285,4 +345,55 @@ pub fn relative_kinematics(
     let v_rel = (v_i - v_j) + (omega_i * lever_i + omega_j * lever_j).cross(normal);
     let vn = v_rel.dot(normal);
     (vn, v_rel - normal * vn)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair rate of [`SpringReference::ContactPoint`] is the mean of the two grains' one-sided
+    /// springs of thesis Fig. 9. Grain i's spring grows at `u_i = a_i (ω_i × n − ṅ)`, grain j's (its
+    /// normal `−n`) at `u_j = a_j (ω_j × (−n) + ṅ)`, with `ṅ = (v_j − v_i)_⊥ / d`; their mean
+    /// `(u_i − u_j)/2` is [`ContactGeometry::pair`]'s `v_t/2` because the levers `a = R − ξ/2` sum
+    /// to the distance `d`. Checked on oblique kinematics and unequal radii to rounding (1e-15 m/s).
+    #[test]
+    fn pair_contact_point_rate_is_the_mean_of_the_two_one_sided_springs() {
+        let (ri, rj, overlap) = (5.2e-3, 4.8e-3, 3e-5);
+        let d = ri + rj - overlap;
+        let n = Vec3::new(0.3, -0.5, 0.81).normalize();
+        let (ai, aj) = (ri - overlap / 2.0, rj - overlap / 2.0);
+        let (vi, vj) = (Vec3::new(0.3, -0.1, 0.2), Vec3::new(-0.2, 0.4, 0.05));
+        let (wi, wj) = (Vec3::new(12.0, -30.0, 7.0), Vec3::new(-4.0, 9.0, 21.0));
+        let (_, vt) = relative_kinematics(&n, ai, aj, &vi, &vj, &wi, &wj);
+        let rel = vj - vi;
+        let ndot = (rel - n * n.dot(&rel)) / d;
+        let ui = (wi.cross(&n) - ndot) * ai;
+        let uj = (wj.cross(&-n) + ndot) * aj;
+        let mean = (ui - uj) * 0.5;
+        let g = ContactGeometry::pair(n, overlap, 0.0, vt, 2.5e-3, 2e-3);
+        assert!((g.contact_point_velocity - mean).norm() < 1e-15, "{:?} against {mean:?}", g.contact_point_velocity);
+        // And each one-sided spring alone is not the mean: the reading is a choice.
+        assert!((ui - mean).norm() > 1e-3);
+    }
+
+    /// Under [`SpringReference::ContactPoint`] a sticking pair's spring grows at half the relative
+    /// rate: 100 steps of 1e-6 s at v_t = 0.01 m/s give 0.5 μm, against 1 μm for the relative spring.
+    #[test]
+    fn contact_point_pair_spring_grows_at_half_the_relative_rate() {
+        let n = Vec3::z();
+        let vt = Vec3::new(0.01, 0.0, 0.0);
+        for (reference, expect) in [(SpringReference::Relative, 1e-6), (SpringReference::ContactPoint, 0.5e-6)] {
+            let law = ThesisContact {
+                tangential: CundallStrackLuding { reference, ..ThesisContact::THESIS.tangential },
+                ..ThesisContact::THESIS
+            };
+            let g = ContactGeometry::pair(n, 1e-5, 0.0, vt, 2.5e-3, 2e-3);
+            let mut h = TangentialHistory::NEW;
+            for _ in 0..100 {
+                law.force(&g, &mut h, 1e-6);
+            }
+            assert!(!h.sliding);
+            assert!((h.spring.x - expect).abs() < 1e-18, "{reference:?}: {:?}", h.spring);
+        }
+    }
 }

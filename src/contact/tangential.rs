@@ -85,6 +85,8 @@ pub struct CundallStrackLuding {
     pub slip: SlipRule,
     /// How the spring is brought into the current tangent plane ([`SpringRotation`]).
     pub rotation: SpringRotation,
+    /// Which two points the spring joins, so which velocity it integrates ([`SpringReference`]).
+    pub reference: SpringReference,
 }
 
 impl CundallStrackLuding {
@@ -97,6 +99,7 @@ impl CundallStrackLuding {
         damping: 0.0,
         slip: SlipRule::Hysteresis,
         rotation: SpringRotation::KeepLength,
+        reference: SpringReference::Relative,
     };
 }
 
@@ -132,6 +135,28 @@ pub enum SpringRotation {
     Project,
 }
 
+/// Which two points the tangential spring joins (thesis §4.2.2, Fig. 9), so which velocity it
+/// integrates. The damping term of eq. 4.17 always uses the relative tangential velocity `v_t`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpringReference {
+    /// Luding 2008 (sect. 2.2), the thesis' stated source: the spring joins the material points of
+    /// the two bodies that touched first, so it integrates the relative tangential velocity at the
+    /// contact, `v_t = (v_i − v_j + a_i ω_i × n + a_j ω_j × n)_t`. The default.
+    #[default]
+    Relative,
+    /// Thesis Fig. 9 read literally: the spring joins the material point A of the grain that touched
+    /// first to the current contact point B. It integrates
+    /// `u_i = a_i (ω_i × n − ṅ)_t` (A moves with the grain's spin about its centre, B with the normal),
+    /// so a grain that slides without turning does not stretch it and a grain that rolls does.
+    /// At a static wall the grain's `u_i` is used as it is (the wall takes the reaction). Between two
+    /// grains, each sees its own spring, `u_i` and `u_j`, and two forces from them would not be
+    /// equal and opposite; the pair gets the mean of the two, whose rate is
+    /// `(u_i − u_j)/2 = v_t/2` (because `a_i + a_j = |x_j − x_i|`), the only single force per
+    /// contact that keeps Newton's third law.
+    ContactPoint,
+}
+
 /// Bring a world-frame spring into the tangent plane of `normal`, keeping its length
 /// (the rotation of the spring with the contact, Luding 2008, sect. 2.2).
 #[inline]
@@ -165,12 +190,16 @@ pub fn rotate_into_plane(spring: Vec3, normal: &Vec3) -> Vec3 {
 /// [`SlipRule::ResetToDynamic`] is that reading (`μ = μ_s`, `μ' = μ_d`), [`SlipRule::CapAtStatic`]
 /// holds the spring at the static limit (`μ = μ' = μ_s`).
 ///
+/// `spring_rate`: the velocity the spring integrates (m/s), `tangential_velocity` under
+/// [`SpringReference::Relative`] (the caller picks it, [`crate::contact::ThesisContact`]);
 /// `normal_force`: `F_n ≥ 0` (N); `dt`: time step (s); `history` is updated in place.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn cundall_strack_luding(
     p: &CundallStrackLuding,
     normal: &Vec3,
     tangential_velocity: &Vec3,
+    spring_rate: &Vec3,
     normal_force: f64,
     dt: f64,
     history: &mut TangentialHistory,
@@ -179,7 +208,7 @@ pub fn cundall_strack_luding(
         SpringRotation::KeepLength => rotate_into_plane(history.spring, normal),
         SpringRotation::Project => history.spring - normal * normal.dot(&history.spring),
     };
-    let spring = rotated + tangential_velocity * dt;
+    let spring = rotated + spring_rate * dt;
     let trial = -spring * p.stiffness - tangential_velocity * p.damping;
     let trial_mag = trial.norm();
     let mu = if history.sliding && p.slip == SlipRule::Hysteresis { p.mu_dynamic } else { p.mu_static };
@@ -257,12 +286,13 @@ pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> 
 /// [`cundall_strack_luding`] over lanes, without branches on the lanes: both regimes computed,
 /// each lane's chosen as the scalar law would (the same operations, so the same bits for a lane
 /// in contact). The readings ([`SlipRule`], [`SpringRotation`]) are the same for every lane and
-/// branch once per call.
+/// branch once per call; `spring_rate` as for the scalar law.
 #[inline(always)]
 pub fn cundall_strack_luding_lanes<T: Lane>(
     p: &CundallStrackLuding,
     normal: &V3<T>,
     tangential_velocity: &V3<T>,
+    spring_rate: &V3<T>,
     normal_force: T,
     dt: f64,
     history: &mut LaneHistory<T>,
@@ -272,7 +302,7 @@ pub fn cundall_strack_luding_lanes<T: Lane>(
         SpringRotation::KeepLength => rotate_into_plane_lanes(history.spring, normal),
         SpringRotation::Project => history.spring - normal.scale(normal.dot(&history.spring)),
     };
-    let spring = rotated + tangential_velocity.scale(T::splat(dt));
+    let spring = rotated + spring_rate.scale(T::splat(dt));
     let trial = (-spring).scale(T::splat(p.stiffness)) - tangential_velocity.scale(T::splat(p.damping));
     let trial_mag = trial.norm();
     let mu = match p.slip {
@@ -342,10 +372,11 @@ mod tests {
             damping: 0.1,
             slip,
             rotation: SpringRotation::KeepLength,
+            reference: SpringReference::Relative,
         };
         let (n, v) = (Vec3::new(0.0, 0.0, 1.0), Vec3::new(0.01, 0.0, 0.0));
         let mut h = TangentialHistory::NEW;
-        let f = (0..10_000).map(|_| cundall_strack_luding(&p, &n, &v, 1.0, 1e-5, &mut h).norm()).collect();
+        let f = (0..10_000).map(|_| cundall_strack_luding(&p, &n, &v, &v, 1.0, 1e-5, &mut h).norm()).collect();
         (f, h.spring)
     }
 
@@ -398,9 +429,10 @@ mod tests {
                 damping: 0.0,
                 slip: SlipRule::Hysteresis,
                 rotation,
+                reference: SpringReference::Relative,
             };
             let mut h = TangentialHistory::new(Vec3::new(1e-3, 0.0, 0.0), false);
-            let f = cundall_strack_luding(&p, &n, &Vec3::zeros(), 10.0, 1e-6, &mut h);
+            let f = cundall_strack_luding(&p, &n, &Vec3::zeros(), &Vec3::zeros(), 10.0, 1e-6, &mut h);
             assert!((f.norm() - 0.1 * expect).abs() < 1e-15, "{rotation:?}: {}", f.norm());
             assert!(h.spring.dot(&n).abs() < 1e-18, "{rotation:?}: not in the plane");
         }

@@ -6,28 +6,35 @@
 //! | payload length u64 | CRC-32 of the payload u32 | payload
 //! ```
 //!
-//! The payload of version 5 is the run, its scene as TOML text (so that a scene key added later
+//! The payload of version 6 is the run, its scene as TOML text (so that a scene key added later
 //! reads back with its default), followed by the neighbour list's per-grain reach
 //! ([`crate::neighbour::NeighbourList::reach`]), which decides when the next rebuild comes and so
-//! must be restored for the same bits. Versions 3 and 4 stored the scene field by field and the
-//! thesis law without its friction-rule keys ([`crate::contact::SlipRule`]); they are refused with
-//! a message naming the last sablier that reads them (commit e59b15b, 2026-12-15).
+//! must be restored for the same bits. The contact laws are not in it: a restored run takes them
+//! from its scene ([`crate::scene::Scene::laws`]), as [`Run::new`] does, so a law key added later
+//! does not change the format either. Older versions are refused with a message naming the last
+//! sablier that reads them: 3 and 4 stored the scene field by field (commit e59b15b,
+//! 2026-12-15), 5 stored the laws field by field (commit 7f881da, 2026-12-18).
 //!
 //! A truncated or corrupt file is an [`Error::Checkpoint`] naming what is wrong, never a panic.
 //! Restoring gives the same bits as running on: a run of 2N steps and a run of N steps, checkpoint,
 //! restore and N steps end identical (tested).
 
 use crate::Error;
-use crate::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
+use crate::contact::{LiggghtsHertzHistory, ThesisContact};
 use crate::run::Run;
+use crate::scene::SceneLaw;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
-const VERSION: u32 = 5;
+const VERSION: u32 = 6;
 /// The oldest format version this sablier reads.
-const OLDEST: u32 = 5;
-/// The last sablier commit that reads formats 3 and 4.
-const LAST_READER_OF_4: &str = "e59b15b (2026-12-15)";
+const OLDEST: u32 = 6;
+/// The last sablier commit that reads each older format, and what changed after it.
+const LAST_READERS: [(u32, &str, &str); 3] = [
+    (3, "e59b15b (2026-12-15)", "before scenes were stored as text"),
+    (4, "e59b15b (2026-12-15)", "before scenes were stored as text"),
+    (5, "7f881da (2026-12-18)", "with its contact laws stored field by field"),
+];
 const HEADER: usize = 8 + 4 + 1 + 8 + 4;
 
 /// A restored run, with its law.
@@ -38,20 +45,8 @@ pub enum AnyRun {
     Liggghts(Box<Run<LiggghtsHertzHistory>>),
 }
 
-/// Which law a run uses, for the header.
-pub trait LawTag {
-    /// The header byte.
-    const TAG: u8;
-}
-impl LawTag for ThesisContact {
-    const TAG: u8 = 0;
-}
-impl LawTag for LiggghtsHertzHistory {
-    const TAG: u8 = 1;
-}
-
 /// The checkpoint bytes of a run.
-pub fn to_bytes<L: ContactLaw + LawTag>(run: &Run<L>) -> Vec<u8> {
+pub fn to_bytes<L: SceneLaw>(run: &Run<L>) -> Vec<u8> {
     let payload = bincode::serialize(&(run, run.world.neighbours.reach())).expect("a run always serialises");
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
@@ -70,10 +65,11 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
         return Err(bad("not a sablier checkpoint (bad magic or shorter than its header)".into()));
     }
     let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-    if (3..OLDEST).contains(&version) {
+    if let Some((_, commit, what)) = LAST_READERS.iter().find(|r| r.0 == version) {
+        let hash = commit.split(' ').next().unwrap_or(commit);
         return Err(bad(format!(
-            "format version {version}, written before scenes were stored as text; this sablier reads version \
-             {VERSION}: resume the run with sablier {LAST_READER_OF_4} (`git checkout e59b15b`) or start it again"
+            "format version {version}, written {what}; this sablier reads version {VERSION}: resume the run \
+             with sablier {commit} (`git checkout {hash}`) or start it again"
         )));
     }
     if !(OLDEST..=VERSION).contains(&version) {
@@ -89,18 +85,23 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
     if crc32fast::hash(payload) != crc {
         return Err(bad("corrupt: the CRC-32 of its payload does not match".into()));
     }
-    let decode = |e: bincode::Error| bad(format!("cannot decode the run ({e})"));
     Ok(match tag {
-        0 => AnyRun::Thesis(Box::new(restore(payload, version).map_err(decode)?)),
-        1 => AnyRun::Liggghts(Box::new(restore(payload, version).map_err(decode)?)),
+        ThesisContact::TAG => AnyRun::Thesis(Box::new(restore(payload, version, path)?)),
+        LiggghtsHertzHistory::TAG => AnyRun::Liggghts(Box::new(restore(payload, version, path)?)),
         t => return Err(bad(format!("unknown contact law tag {t}"))),
     })
 }
 
-/// The run of a payload of format `version`, its scratch restored.
-fn restore<L: ContactLaw>(payload: &[u8], version: u32) -> Result<Run<L>, bincode::Error> {
+/// The run of a payload of format `version` read from `path`: its scratch restored and its laws
+/// taken from its scene.
+fn restore<L: SceneLaw>(payload: &[u8], version: u32, path: &str) -> Result<Run<L>, Error> {
     debug_assert_eq!(version, VERSION);
-    let (mut r, reach): (Run<L>, Vec<f64>) = bincode::deserialize(payload)?;
+    let bad = |what: String| Error::Checkpoint { path: path.to_string(), what };
+    let (mut r, reach): (Run<L>, Vec<f64>) =
+        bincode::deserialize(payload).map_err(|e| bad(format!("cannot decode the run ({e})")))?;
+    let (law, wall_law) = r.scene.laws::<L>().map_err(|e| bad(format!("its scene does not give its law ({e})")))?;
+    r.world.law = law;
+    r.world.wall_law = wall_law;
     r.world.neighbours.set_reach(reach);
     r.world.restore_scratch();
     r.world.keep_pair_forces = r.scene.output.grain_contacts;
@@ -108,7 +109,7 @@ fn restore<L: ContactLaw>(payload: &[u8], version: u32) -> Result<Run<L>, bincod
 }
 
 /// Write a checkpoint file atomically.
-pub fn write<L: ContactLaw + LawTag>(path: &Path, run: &Run<L>) -> Result<(), Error> {
+pub fn write<L: SceneLaw>(path: &Path, run: &Run<L>) -> Result<(), Error> {
     super::write_atomic(path, &to_bytes(run))
 }
 

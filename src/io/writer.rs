@@ -79,7 +79,7 @@ impl RunWriter {
     }
 
     /// Write what `due` asks for.
-    pub fn write<L: ContactLaw + checkpoint::LawTag>(&mut self, run: &Run<L>, due: &Due) -> Result<(), Error> {
+    pub fn write<L: crate::scene::SceneLaw>(&mut self, run: &Run<L>, due: &Due) -> Result<(), Error> {
         let w = &run.world;
         if due.snapshot {
             let entry = run.snapshots.last().expect("a snapshot entry for a due snapshot");

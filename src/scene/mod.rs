@@ -47,7 +47,8 @@ pub mod as_toml {
 use crate::Error;
 use crate::clump::ClumpTemplate;
 use crate::contact::{
-    CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, SlipRule, SpringRotation, ThesisContact,
+    CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, SlipRule, SpringReference, SpringRotation,
+    ThesisContact,
 };
 use crate::integrate::{GearCoefficients, Integrator};
 use crate::stability::{self, TimeStepAdvice};
@@ -174,6 +175,10 @@ pub struct Model {
     /// Thesis: how the spring follows the tangent plane: `"keep_length"` (Luding 2008, the
     /// default) or `"project"` ([`SpringRotation`]).
     pub spring_rotation: SpringRotation,
+    /// Thesis: which points the spring joins: `"relative"` (the two bodies' material points,
+    /// Luding 2008, the default) or `"contact_point"` (the grain's material point and the current
+    /// contact point, thesis Fig. 9) ([`SpringReference`]).
+    pub spring: SpringReference,
     /// LIGGGHTS: Young's modulus Y (Pa).
     pub young: f64,
     /// LIGGGHTS: Poisson ratio ν.
@@ -363,6 +368,7 @@ impl Default for Model {
             gamma_t: t.tangential.damping,
             slip_rule: t.tangential.slip,
             spring_rotation: t.tangential.rotation,
+            spring: t.tangential.reference,
             // Y = (3/2)(1 − ν²) E: the Young's modulus that gives the thesis' E = 1e8 Pa at ν = 0.1.
             young: 1.485e8,
             poisson: 0.1,
@@ -444,7 +450,49 @@ pub enum Law {
     Liggghts(LiggghtsHertzHistory),
 }
 
+/// A law a scene can name: taken out of the scene's [`Law`] by [`SceneLaw::of`], tagged in
+/// checkpoints by [`SceneLaw::TAG`]. Every driver builds its run through [`crate::run::Run::new`],
+/// which takes the law from the scene, and a restored run takes it from its scene text again, so
+/// the law never travels apart from the keys that define it. Its [`Default`] is only a
+/// placeholder for deserialising, replaced at once.
+pub trait SceneLaw: crate::contact::ContactLaw + Default {
+    /// The checkpoint header's law byte.
+    const TAG: u8;
+    /// This law, if the scene's law is one.
+    fn of(law: Law) -> Option<Self>;
+}
+
+impl SceneLaw for ThesisContact {
+    const TAG: u8 = 0;
+    fn of(law: Law) -> Option<Self> {
+        match law {
+            Law::Thesis(l) => Some(l),
+            Law::Liggghts(_) => None,
+        }
+    }
+}
+
+impl SceneLaw for LiggghtsHertzHistory {
+    const TAG: u8 = 1;
+    fn of(law: Law) -> Option<Self> {
+        match law {
+            Law::Liggghts(l) => Some(l),
+            Law::Thesis(_) => None,
+        }
+    }
+}
+
 impl Scene {
+    /// The grain-grain and the grain-wall law of this scene, as a `L`; an error naming
+    /// `model.kind` if the scene's law is another.
+    pub fn laws<L: SceneLaw>(&self) -> Result<(L, L), Error> {
+        let law = L::of(self.law()).ok_or_else(|| {
+            Error::invalid("model.kind", format!("{:?}", self.model.kind), "the law this run was built for")
+        })?;
+        let (mu_static, mu_dynamic) = self.wall_friction();
+        Ok((law, law.with_friction(mu_static, mu_dynamic)))
+    }
+
     /// The built-in scene of `sablier run`: 2,000 grains in a Θ = 60°, D = 8R hopper, random fill,
     /// 0.15 s settling, 0.6 s discharge with reinsertion; the thesis contact law.
     pub fn default_small() -> Self {
@@ -604,6 +652,7 @@ impl Scene {
                     damping: m.gamma_t,
                     slip: m.slip_rule,
                     rotation: m.spring_rotation,
+                    reference: m.spring,
                 },
             }),
             ModelKind::Liggghts => Law::Liggghts(LiggghtsHertzHistory {

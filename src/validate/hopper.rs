@@ -191,21 +191,13 @@ pub fn case_dt(scene: &Scene) -> Result<f64, Error> {
     Ok(FRAME / (FRAME / scene.time_step()?).ceil())
 }
 
-fn liggghts_law(scene: &Scene) -> LiggghtsHertzHistory {
-    match scene.law() {
-        crate::scene::Law::Liggghts(l) => l,
-        crate::scene::Law::Thesis(_) => unreachable!("the hopper cases use the LIGGGHTS law"),
-    }
-}
-
 /// Run a case in sablier, as [`run_liggghts_hopper`] runs it in LIGGGHTS.
 pub fn run_sablier_hopper(c: &HopperCase) -> Result<HopperRecord, Error> {
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
-    let law = liggghts_law(&scene);
     let container = scene.container();
     let plane = container.z_orifice - scene.reinsert_below();
-    let mut world: World<LiggghtsHertzHistory> = Run::new(scene.clone(), law, dt)?.world;
+    let mut world: World<LiggghtsHertzHistory> = Run::new(scene.clone(), dt)?.world;
     let every = steps(FRAME, dt);
     let start = std::time::Instant::now();
     let mut rec = settle(&mut world, c, dt)?;
@@ -416,8 +408,7 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
     let k = scene.container();
-    let law = liggghts_law(&scene);
-    let initial = Run::new(scene.clone(), law, dt)?.world.particles;
+    let initial = Run::<LiggghtsHertzHistory>::new(scene.clone(), dt)?.world.particles;
     let r = scene.grains.radius;
     let top = initial.position.iter().map(|x| x.z).fold(k.z_cone_top, f64::max) + 20.0 * r;
     let half = k.top_radius + 4.0 * r;
@@ -744,8 +735,7 @@ pub fn reference_rows(c: &HopperCase, q: &HopperQuantities) -> Vec<(String, Stri
 pub fn run_sablier_settling_realisation(c: &HopperCase, shift: f64) -> Result<HopperRecord, Error> {
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
-    let law = liggghts_law(&scene);
-    let mut world = Run::new(scene, law, dt)?.world;
+    let mut world = Run::<LiggghtsHertzHistory>::new(scene, dt)?.world;
     if shift != 0.0 {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(shift.to_bits());
