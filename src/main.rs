@@ -112,7 +112,8 @@ enum Command {
     /// Studies over a matrix of runs: `sablier study thesis` runs the 14 thesis cases that are
     /// missing (resuming interrupted ones, skipping finished ones) and analyses each.
     Study {
-        /// The study: `thesis`, or `factors RUN...` (the factor tables of runs side by side).
+        /// The study: `thesis`, `factors RUN...` (the factor tables of runs side by side), or `report`
+        /// (rewrite docs/thesis/README.md from the kept cases).
         study: String,
         /// For `factors`: the run folders.
         runs: Vec<PathBuf>,
@@ -122,6 +123,10 @@ enum Command {
         /// The folder of the runs (one per case); for `factors`, the folder of the page.
         #[arg(long, default_value = "runs/thesis")]
         out: PathBuf,
+        /// For `thesis`: where each finished case's tables, plots, scene and log are kept (a kept
+        /// case is done even where its run folder is gone).
+        #[arg(long, default_value = "docs/thesis/cases")]
+        keep: PathBuf,
         /// Only these cases (repeatable), e.g. `--only d8r_theta60_kt100`.
         #[arg(long)]
         only: Vec<String>,
@@ -262,12 +267,13 @@ fn main() {
         }),
         Command::Validate { code, case, live, store, reuse } => validate(&code, &case, live, store, reuse),
         Command::Check { scene, sets } => load(scene.as_deref(), &sets).and_then(|s| check(&s)),
-        Command::Study { study, runs, scenes, out, only, plan, threads, quiet } => match study.as_str() {
+        Command::Study { study, runs, scenes, out, keep, only, plan, threads, quiet } => match study.as_str() {
             "thesis" if runs.is_empty() => {
-                set_threads(threads).and_then(|()| cli::study::thesis(&scenes, &out, &only, plan, quiet))
+                set_threads(threads).and_then(|()| cli::study::thesis(&scenes, &out, &keep, &only, plan, quiet))
             }
             "factors" => cli::study::factors(&runs, &out),
-            other => Err(Error::invalid("study", other, "`thesis` (no run folders) or `factors RUN...`")),
+            "report" => cli::study::report(&keep).map(|()| 0),
+            other => Err(Error::invalid("study", other, "`thesis` (no run folders), `factors RUN...` or `report`")),
         },
     };
     match result {

@@ -146,11 +146,13 @@ fn interrupt_then_resume() {
 fn study_plans_the_matrix_and_tabulates_factors() {
     let tmp = tempfile::tempdir().unwrap();
     let runs = tmp.path().join("thesis");
-    let out = sablier().args(["study", "thesis", "--plan", "--out"]).arg(&runs).output().unwrap();
+    let kept = tmp.path().join("kept");
+    let out =
+        sablier().args(["study", "thesis", "--plan", "--out"]).arg(&runs).arg("--keep").arg(&kept).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert_eq!(text.matches("to run").count(), 14, "{text}");
-    assert!(!runs.exists(), "the plan runs nothing");
+    assert!(!runs.exists() && !kept.exists(), "the plan runs nothing");
     let run = tmp.path().join("small_run");
     std::fs::create_dir_all(run.join("snapshots")).unwrap();
     for e in std::fs::read_dir("tests/data/small_run").unwrap() {

@@ -1,6 +1,7 @@
 //! Parts of the command-line tool that sit above the engine (not part of the library).
 
 pub mod study;
+pub mod thesis_report;
 
 use sablier::Error;
 use std::path::Path;

@@ -7,6 +7,13 @@
 //! checkpoint (a run killed before its first) is started again; a missing folder is started. Ctrl-C
 //! writes the running case's checkpoint and stops the study.
 //!
+//! A finished, analysed case is also **kept**: its tables, plots, scene and log (not its snapshots
+//! or checkpoint, [`KEPT_FILES`], about 1.3 MB) and a `provenance.txt` (date, commit, machine) are copied to `KEEP/NAME/` (by default
+//! `docs/thesis/cases/`, in the repository). A kept case counts as done even where its run folder
+//! is gone, so the matrix grows across sessions and machines whose run folders do not survive.
+//! After each kept case the study rewrites its page, `docs/thesis/README.md`
+//! ([`super::thesis_report`]); `sablier study report` rewrites it alone.
+//!
 //! The protocol ([`PROTOCOL`]) is the scenes' thesis parameters with: velocity Verlet at the
 //! advised time step instead of Gear-5 at 1e-6 s (docs/performance.md: the advised step of these
 //! grains, 7.669e-6 s, keeps the hopper's rate and profiles within their error bars; 7.7× fewer
@@ -37,13 +44,46 @@ pub const ORDER: [&str; 14] = [
 ];
 
 /// The scene keys the study sets on every case (the time step is added: the advised one).
-pub const PROTOCOL: [&str; 5] = [
+pub const PROTOCOL: [&str; 6] = [
     "integration.integrator=\"verlet\"",
     "discharge.duration=5.5",
     "discharge.transient=0.5",
     "output.snapshot_columns=\"analysis\"",
     "output.snapshot_settling=false",
+    "output.vtk_interval=0",
 ];
+
+/// The files of a finished run folder that a kept case holds, beside its whole `analysis/`.
+pub const KEPT_FILES: [&str; 6] = ["scene.toml", "run.log", "summary.csv", "discharge.csv", "walls.csv", "energy.csv"];
+
+/// Where and when a case was kept, best effort (each line is left out where unknown): the UTC
+/// date, the commit of the working tree, the processor and its count of cores.
+fn provenance() -> String {
+    let run = |cmd: &str, args: &[&str]| {
+        std::process::Command::new(cmd)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
+        t.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+    });
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let mut s = String::new();
+    if let Some(d) = run("date", &["-u", "+%Y-%m-%d %H:%M UTC"]) {
+        s.push_str(&format!("kept: {d}\n"));
+    }
+    if let Some(c) = run("git", &["rev-parse", "--short", "HEAD"]) {
+        let dirty = run("git", &["status", "--porcelain", "--untracked-files=no"]).is_some_and(|t| !t.is_empty());
+        s.push_str(&format!("commit: {c}{}\n", if dirty { " (with uncommitted changes)" } else { "" }));
+    }
+    if let Some(c) = cpu {
+        s.push_str(&format!("machine: {c}, {cores} cores available\n"));
+    }
+    s
+}
 
 /// Where a case stands.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,14 +96,19 @@ pub enum Status {
     Resume(f64),
     /// The discharge is over.
     Done,
+    /// Kept, analysed, in the keep folder (its run folder may be gone).
+    Kept,
 }
 
 fn io_err(path: &Path, source: std::io::Error) -> Error {
     Error::Io { path: path.display().to_string(), source }
 }
 
-/// The status of the case in `dir`.
-pub fn status(dir: &Path) -> Result<Status, Error> {
+/// The status of the case run in `dir` and kept in `kept`.
+pub fn status(dir: &Path, kept: &Path) -> Result<Status, Error> {
+    if kept.join("analysis").join("factors.csv").exists() {
+        return Ok(Status::Kept);
+    }
     if !dir.exists() {
         return Ok(Status::New);
     }
@@ -78,19 +123,58 @@ pub fn status(dir: &Path) -> Result<Status, Error> {
     Ok(if finished { Status::Done } else { Status::Resume(time) })
 }
 
+/// Copy the small results of the finished, analysed run in `dir` ([`KEPT_FILES`] and `analysis/`)
+/// to `kept`, the analysis last, so that an interrupted copy is not taken for a kept case.
+pub fn keep(dir: &Path, kept: &Path) -> Result<(), Error> {
+    let copy = |from: &Path, to: &Path| std::fs::copy(from, to).map(|_| ()).map_err(|e| io_err(from, e));
+    let analysis = kept.join("analysis");
+    std::fs::create_dir_all(&analysis).map_err(|e| io_err(&analysis, e))?;
+    for f in KEPT_FILES {
+        if dir.join(f).exists() {
+            copy(&dir.join(f), &kept.join(f))?;
+        }
+    }
+    let src = dir.join("analysis");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&src)
+        .map_err(|e| io_err(&src, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    std::fs::write(kept.join("provenance.txt"), provenance()).map_err(|e| io_err(kept, e))?;
+    // factors.csv marks a kept case: copied last.
+    files.sort_by_key(|p| p.file_name().is_some_and(|n| n == "factors.csv"));
+    for f in files {
+        copy(&f, &analysis.join(f.file_name().expect("a file name")))?;
+    }
+    Ok(())
+}
+
 /// The study: every case of `scenes` (a folder of thesis scenes) whose name is in `only` (all if
-/// empty) into `out`; `plan`: print what would be done and stop.
-pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: bool) -> Result<i32, Error> {
+/// empty) into `out`, each finished case kept in `keep`; `plan`: print what would be done and stop.
+pub fn thesis(
+    scenes: &Path,
+    out: &Path,
+    keep_in: &Path,
+    only: &[String],
+    plan: bool,
+    quiet: bool,
+) -> Result<i32, Error> {
     for name in only {
         if !ORDER.contains(&name.as_str()) {
             return Err(Error::invalid("--only", name, &format!("one of the thesis cases: {}", ORDER.join(", "))));
         }
     }
     let cases: Vec<&str> = ORDER.iter().copied().filter(|n| only.is_empty() || only.iter().any(|o| o == n)).collect();
-    println!("thesis study: {} cases into {}; protocol {}", cases.len(), out.display(), PROTOCOL.join(" "));
+    println!(
+        "thesis study: {} cases into {}, kept in {}; protocol {}",
+        cases.len(),
+        out.display(),
+        keep_in.display(),
+        PROTOCOL.join(" ")
+    );
     for name in &cases {
         let dir = out.join(name);
-        let s = status(&dir)?;
+        let s = status(&dir, &keep_in.join(name))?;
         println!(
             "  {name:<20} {}",
             match s {
@@ -98,6 +182,7 @@ pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: boo
                 Status::Restart => "to run again (no checkpoint)".to_string(),
                 Status::Resume(t) => format!("to resume at t = {t:.3} s"),
                 Status::Done => "done".to_string(),
+                Status::Kept => format!("kept in {}", keep_in.join(name).display()),
             }
         );
     }
@@ -107,7 +192,8 @@ pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: boo
     for name in &cases {
         let dir = out.join(name);
         let scene = scenes.join(format!("{name}.toml"));
-        let code = match status(&dir)? {
+        let code = match status(&dir, &keep_in.join(name))? {
+            Status::Kept => continue,
             Status::Done => 0,
             Status::Resume(_) => crate::resume_run(&dir, quiet)?,
             s @ (Status::New | Status::Restart) => {
@@ -125,8 +211,19 @@ pub fn thesis(scenes: &Path, out: &Path, only: &[String], plan: bool, quiet: boo
         if !dir.join("analysis").join("factors.csv").exists() {
             analyse(&dir)?;
         }
+        keep(&dir, &keep_in.join(name))?;
+        println!("kept {name} in {}", keep_in.join(name).display());
+        report(keep_in)?;
     }
+    report(keep_in)?;
     Ok(0)
+}
+
+/// The study's page, `README.md` beside the keep folder (docs/thesis/ for docs/thesis/cases/), from
+/// every kept case ([`super::thesis_report`]).
+pub fn report(keep_in: &Path) -> Result<(), Error> {
+    let page = keep_in.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    super::thesis_report::write(keep_in, page, &ORDER)
 }
 
 /// The full analysis and the factor table of one finished case.
@@ -251,11 +348,14 @@ mod tests {
     use sablier::scene::{Discharge, Fill, FillMethod, Grains, Scene};
 
     /// A case is new without a folder, started again without a checkpoint, resumed from an
-    /// unfinished checkpoint at its time, and done once the checkpoint says the discharge is over.
+    /// unfinished checkpoint at its time, and done once the checkpoint says the discharge is over;
+    /// kept, it is kept with its files and its analysis, and stays kept without its run folder.
     #[test]
-    fn status_follows_the_checkpoint() {
+    fn status_follows_the_checkpoint_then_the_keep_folder() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("case");
+        let kept = tmp.path().join("kept").join("case");
+        let status = |d: &Path| super::status(d, &kept);
         assert_eq!(status(&dir).unwrap(), Status::New);
         std::fs::create_dir_all(&dir).unwrap();
         assert_eq!(status(&dir).unwrap(), Status::Restart);
@@ -280,5 +380,17 @@ mod tests {
         }
         checkpoint::write(&dir.join("checkpoint.bin"), &run).unwrap();
         assert_eq!(status(&dir).unwrap(), Status::Done);
+        std::fs::write(dir.join("scene.toml"), "name = \"case\"\n").unwrap();
+        std::fs::create_dir_all(dir.join("analysis")).unwrap();
+        for f in ["factors.csv", "profiles.csv"] {
+            std::fs::write(dir.join("analysis").join(f), "x\n").unwrap();
+        }
+        keep(&dir, &kept).unwrap();
+        for f in ["scene.toml", "analysis/factors.csv", "analysis/profiles.csv"] {
+            assert!(kept.join(f).exists(), "{f} kept");
+        }
+        assert!(!kept.join("checkpoint.bin").exists(), "no checkpoint kept");
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(status(&dir).unwrap(), Status::Kept);
     }
 }
