@@ -23,8 +23,15 @@
 //! - [`stability`]: collision time, Rayleigh time and the damping limit → the time-step advice;
 //! - [`scene`]: the scene configuration (TOML), the container, the fill and the reinsertion;
 //! - [`run`]: a run phase by phase (settle, discharge) with its counters;
-//! - [`measure`]: discharge rate, packing fraction, Beverloo;
-//! - [`io`]: CSV, Parquet snapshots, ParaView frames, checkpoints, the run folder.
+//! - [`clump`]: rigid clumps of spheres (dimers, trimers, templates), their inertia and motion;
+//! - [`measure`]: discharge rate, packing fraction, Beverloo, velocity profiles and fields, wall
+//!   forces, spectra, force PDFs, power-law fits;
+//! - [`io`]: CSV, Parquet snapshots, ParaView frames, checkpoints, the run folder;
+//! - [`analyze`]: the analyses of a finished run folder (profiles, I_LMF, fits, α, ring PDFs, the
+//!   factor table) and their plots;
+//! - [`bench`], [`validate`], [`testing`]: the benchmarks, the LIGGGHTS harness and the shared test
+//!   support (application layers that issue 21 moves out of the engine);
+//! - [`error`]: the one error type, naming the key, the value and the allowed range.
 //!
 //! SI units everywhere. See `docs/model.md` for every equation and its source.
 
