@@ -9,13 +9,7 @@ use crate::testing::{head_on, packed_box};
 use crate::{Error, Vec3, World};
 use std::time::Instant;
 
-/// A thread pool of `threads` threads.
-pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::invalid("threads", threads, &format!("a thread pool ({e})")))
-}
+use crate::sched::pool;
 
 /// A packed box of `n` grains with the thesis law at dt = 1e-6 s, Gear-5, sorted by cell.
 pub fn packed_world(n: usize) -> Result<World<ThesisContact>, Error> {

@@ -206,6 +206,14 @@ fn take(range: &AtomicU64, front: bool) -> Option<usize> {
     }
 }
 
+/// A thread pool of `threads` threads.
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, crate::Error> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::Error::invalid("threads", threads, &format!("a thread pool ({e})")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

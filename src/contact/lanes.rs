@@ -8,7 +8,10 @@
 //! instance, in the same order, so four contacts evaluated together give the same bits as one at a
 //! time (tested): results do not depend on how the slots fall into groups of four.
 
-use crate::contact::tangential::SLIDING_WORD;
+/// The bits of the last word of [`crate::contact::TangentialHistory`]'s four words when sliding:
+/// the flag's byte 1 then seven zero bytes, in the machine's byte order (1 on little-endian
+/// machines).
+pub(crate) const SLIDING_WORD: u64 = u64::from_ne_bytes([1, 0, 0, 0, 0, 0, 0, 0]);
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 /// One `f64` or several, with the operations the contact kernels need. Every operation acts on

@@ -10,7 +10,7 @@
 //! projected on the tangent plane (m/s); the returned force (N) acts on `i` (and `−F` on `j`).
 
 use crate::Vec3;
-use crate::contact::lanes::{Lane, LaneHistory, V3};
+use crate::contact::lanes::{Lane, LaneHistory, SLIDING_WORD, V3};
 use serde::{Deserialize, Serialize};
 
 /// What a tangential law remembers between steps for one contact.
@@ -30,10 +30,6 @@ pub struct TangentialHistory {
     #[serde(skip)]
     pad: [u8; 7],
 }
-
-/// The bits of the last word of [`TangentialHistory::words`] when sliding: the flag's byte 1
-/// then seven zero bytes, in the machine's byte order (1 on little-endian machines).
-pub(crate) const SLIDING_WORD: u64 = u64::from_ne_bytes([1, 0, 0, 0, 0, 0, 0, 0]);
 
 // Four words: repr(C), Vec3 is repr(C) [f64; 3], then the flag and its seven zero bytes.
 const _: () = assert!(std::mem::size_of::<TangentialHistory>() == 32);

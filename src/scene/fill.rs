@@ -26,15 +26,6 @@ pub fn positions<G: Rng>(scene: &Scene, c: &Container, radii: &[f64], rng: &mut 
     }
 }
 
-/// Volume (m³) of the container below its top (hopper: the rim; silo: the cylinder's top).
-pub fn container_volume(c: &Container) -> f64 {
-    let cone = std::f64::consts::PI / 3.0 * c.theta.tan() * (c.top_radius.powi(3) - c.orifice_radius.powi(3));
-    match c.kind {
-        GeometryKind::Hopper => cone,
-        GeometryKind::Silo => cone + std::f64::consts::PI * c.top_radius.powi(2) * (c.z_top - c.z_cone_top),
-    }
-}
-
 /// The grains must fit the container once settled at packing fraction 0.6.
 fn check_capacity(scene: &Scene, c: &Container, radii: &[f64]) -> Result<(), Error> {
     // Clumps: the radii are bounding radii; a clump's solid volume scales with their cube.
@@ -43,7 +34,7 @@ fn check_capacity(scene: &Scene, c: &Container, radii: &[f64]) -> Result<(), Err
         None => (1.0, 4.0 / 3.0 * std::f64::consts::PI),
     };
     let volume: f64 = radii.iter().map(|r| reference_volume * (r / reference_radius).powi(3)).sum();
-    let capacity = container_volume(c) * SIZING_PACKING_FRACTION;
+    let capacity = c.volume() * SIZING_PACKING_FRACTION;
     if volume > capacity {
         let mean = volume / radii.len() as f64;
         return Err(Error::invalid(
@@ -57,7 +48,7 @@ fn check_capacity(scene: &Scene, c: &Container, radii: &[f64]) -> Result<(), Err
                     GeometryKind::Hopper => "hopper",
                     GeometryKind::Silo => "silo",
                 },
-                container_volume(c)
+                c.volume()
             ),
         ));
     }

@@ -40,6 +40,18 @@ fn frustum_volume(theta: f64, r_o: f64, r: f64) -> f64 {
 }
 
 impl Container {
+    /// Volume (m³) of the container below its top (hopper: the rim; silo: the cylinder's top).
+    pub fn volume(&self) -> f64 {
+        let cone =
+            std::f64::consts::PI / 3.0 * self.theta.tan() * (self.top_radius.powi(3) - self.orifice_radius.powi(3));
+        match self.kind {
+            GeometryKind::Hopper => cone,
+            GeometryKind::Silo => {
+                cone + std::f64::consts::PI * self.top_radius.powi(2) * (self.z_top - self.z_cone_top)
+            }
+        }
+    }
+
     /// The container of `scene`, sizing what the scene leaves unset (see [`Geometry`](super::Geometry)).
     pub fn of(scene: &Scene) -> Self {
         let g = &scene.geometry;
@@ -119,7 +131,7 @@ impl Container {
         // The grains must fit once settled (the fill checks again with the drawn radii).
         let g = &scene.grains;
         let grain_volume = scene.mean_grain_volume();
-        let capacity = super::fill::container_volume(self) * SIZING_PACKING_FRACTION;
+        let capacity = self.volume() * SIZING_PACKING_FRACTION;
         if g.count as f64 * grain_volume > capacity {
             return Err(Error::invalid(
                 "grains.count",
@@ -128,7 +140,7 @@ impl Container {
                     "at most {} grains fit this container settled at packing fraction {SIZING_PACKING_FRACTION} \
                      (volume {:.4e} m³); enlarge geometry.top_radius or use fewer grains",
                     (capacity / grain_volume).floor(),
-                    super::fill::container_volume(self)
+                    self.volume()
                 ),
             ));
         }

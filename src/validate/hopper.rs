@@ -906,7 +906,7 @@ pub fn compare_run_time(
 /// Our side of a case for the comparison: the main run and the shifted settling realisations, on
 /// one thread (as LIGGGHTS runs); the main run's quantities first.
 pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQuantities>, Error> {
-    crate::bench::pool(1)?.install(|| {
+    crate::sched::pool(1)?.install(|| {
         let main = if with_discharge { run_sablier_hopper(c)? } else { run_sablier_settling_realisation(c, 0.0)? };
         let mut out = vec![quantities(c, &main)?];
         for k in 1..REALISATIONS {
