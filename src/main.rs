@@ -460,7 +460,7 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
                     }
                     Ok((rows, version))
                 }),
-                Box::new(|reference: &Reference| {
+                Box::new(move |reference: &Reference| {
                     use sablier::validate::hopper;
                     let mut rows = Vec::new();
                     for c in hopper::hopper_cases() {
@@ -469,8 +469,12 @@ fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Res
                         rows.extend(hopper::compare_settling(&c, &ours, reference));
                         rows.extend(hopper::compare_discharge(&c, &ours[0], reference));
                         rows.extend(hopper::compare_run_time(&c, &ours[0], reference));
-                        let files = hopper::plots(&c, &ours[0], reference, Path::new("validation/results"))?;
-                        println!("  {} plots in validation/results/", files.len());
+                        // Tracked plots change only with --store; otherwise they go to runs/validate/.
+                        let dir = Path::new(if store { "validation/results" } else { "runs/validate" });
+                        std::fs::create_dir_all(dir)
+                            .map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+                        let files = hopper::plots(&c, &ours[0], reference, dir)?;
+                        println!("  {} plots in {}/", files.len(), dir.display());
                     }
                     Ok(rows)
                 }),
