@@ -17,7 +17,7 @@ fn binary_collisions_match_liggghts() {
     let mut compared = 0;
     for c in &cases {
         let ours = liggghts::run_sablier(c).unwrap();
-        let rows = liggghts::compare(c, &ours, &reference, 1e-6);
+        let rows = liggghts::compare(c, &ours, &reference, sablier::validate::COLLISION_TOLERANCE);
         assert_eq!(rows.len(), 13, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
@@ -46,7 +46,7 @@ fn incline_matches_liggghts_mesh() {
     let reference = liggghts::read_reference(&text);
     for c in liggghts::incline_cases() {
         let ours = liggghts::run_sablier_incline(&c).unwrap();
-        let rows = liggghts::compare_incline(&c, &ours, &reference, 1e-6);
+        let rows = liggghts::compare_incline(&c, &ours, &reference, sablier::validate::INCLINE_TOLERANCE);
         assert_eq!(rows.len(), 90, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
@@ -129,7 +129,7 @@ fn clump_drops_match_liggghts_multisphere() {
     let reference = liggghts::read_reference(&text);
     for c in clumps::clump_drop_cases() {
         let ours = clumps::run_sablier_clump(&c, &reference, c.dt).unwrap();
-        let rows = clumps::compare_clump(&c, &ours, &reference, 2e-3);
+        let rows = clumps::compare_clump(&c, &ours, &reference, sablier::validate::CLUMP_TOLERANCE);
         assert_eq!(rows.len(), 90, "{}: every sample has a reference value", c.name);
         let worst = rows.iter().map(|r| r.difference).fold(0.0, f64::max);
         // Our own error: dt against dt/4, measured on the same scales.
@@ -140,8 +140,10 @@ fn clump_drops_match_liggghts_multisphere() {
             .cloned()
             .chain(fine.iter().map(|(q, v)| (c.name.clone(), q.clone(), *v)))
             .collect();
-        let own =
-            clumps::compare_clump(&c, &ours, &as_reference, 2e-3).iter().map(|r| r.difference).fold(0.0, f64::max);
+        let own = clumps::compare_clump(&c, &ours, &as_reference, sablier::validate::CLUMP_TOLERANCE)
+            .iter()
+            .map(|r| r.difference)
+            .fold(0.0, f64::max);
         println!("{}: largest difference to LIGGGHTS {worst:.2e}, ours dt vs dt/4 {own:.2e}", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);

@@ -1,7 +1,10 @@
 //! Parts of the command-line tool that sit above the engine (not part of the library).
 
+pub mod bench;
+pub mod run;
 pub mod study;
 pub mod thesis_report;
+pub mod validate;
 
 use sablier::Error;
 use std::path::Path;
@@ -56,4 +59,21 @@ pub fn analyze_factors(run: &Path, span: f64) -> Result<i32, Error> {
         );
     }
     Ok(0)
+}
+
+/// Today's date (UTC, YYYY-MM-DD) from the system clock, without a date crate.
+pub(crate) fn chrono_free_date() -> String {
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let days = (secs / 86_400) as i64;
+    // Civil from days (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
 }

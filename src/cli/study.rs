@@ -195,13 +195,21 @@ pub fn thesis(
         let code = match status(&dir, &keep_in.join(name))? {
             Status::Kept => continue,
             Status::Done => 0,
-            Status::Resume(_) => crate::resume_run(&dir, quiet)?,
+            Status::Resume(_) => crate::cli::run::resume_run(&dir, quiet)?,
             s @ (Status::New | Status::Restart) => {
                 let base = sablier::scene::Scene::from_file(&scene)?;
                 let mut sets: Vec<String> = PROTOCOL.iter().map(|s| s.to_string()).collect();
                 let dt = base.with_overrides(&sets)?.advice()?.advised;
                 sets.push(format!("integration.dt={dt:e}"));
-                crate::new_run(Some(scene.clone()), &sets, Some(dir.clone()), s == Status::Restart, false, None, quiet)?
+                crate::cli::run::new_run(
+                    Some(scene.clone()),
+                    &sets,
+                    Some(dir.clone()),
+                    s == Status::Restart,
+                    false,
+                    None,
+                    quiet,
+                )?
             }
         };
         if code != 0 {

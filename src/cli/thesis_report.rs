@@ -520,6 +520,15 @@ fn ours(id: &str, cases: &[Case]) -> (String, String) {
         |r: Option<(f64, f64, usize)>, lo: f64, hi: f64, tol: f64| r.map_or("", |r| inside(r, lo, hi, tol)).to_string();
     let named = |n: &str| cases.iter().find(|c| c.name == n);
     let scenes_100: Vec<&Case> = pick(&|c| c.k_t == 100.0);
+    // I_MF by its two ρ-matched averages over `cs`, against the thesis' range [lo, hi].
+    let i_mf = |cs: &[&Case], lo: f64, hi: f64| {
+        let g = span(cs.iter().map(|c| c.f("i_mf_rho_grains")));
+        let w = span(cs.iter().map(|c| c.f("i_mf_rho_windows")));
+        (
+            format!("ρ, grains {}; ρ, windows {}", show(g), show(w)),
+            format!("grains {}, windows {}", verdict(g, lo, hi, 0.03), verdict(w, lo, hi, 0.03)),
+        )
+    };
     match id {
         "n_w_min" | "n_w_max" | "n_w_range" => {
             let r = span(scenes_100.iter().map(|c| c.f("n_w")));
@@ -529,24 +538,8 @@ fn ours(id: &str, cases: &[Case]) -> (String, String) {
             let r = span(scenes_100.iter().flat_map(|c| [c.f("n_c"), c.f("n_w")]));
             (format!("n_c and n_w {}", show(r)), r.map_or("", |r| inside(r, 1.8, 2.2, 0.0)).into())
         }
-        "i_mf_theta60_range" | "paper_i_mf_theta60_range" => {
-            let cs = pick(&orifice_series_100);
-            let g = span(cs.iter().map(|c| c.f("i_mf_rho_grains")));
-            let w = span(cs.iter().map(|c| c.f("i_mf_rho_windows")));
-            (
-                format!("ρ, grains {}; ρ, windows {}", show(g), show(w)),
-                format!("grains {}, windows {}", verdict(g, 0.71, 0.77, 0.03), verdict(w, 0.71, 0.77, 0.03)),
-            )
-        }
-        "i_mf_angle_range" | "paper_i_mf_angle_range" => {
-            let cs = pick(&angle_series);
-            let g = span(cs.iter().map(|c| c.f("i_mf_rho_grains")));
-            let w = span(cs.iter().map(|c| c.f("i_mf_rho_windows")));
-            (
-                format!("ρ, grains {}; ρ, windows {}", show(g), show(w)),
-                format!("grains {}, windows {}", verdict(g, 0.68, 0.84, 0.03), verdict(w, 0.68, 0.84, 0.03)),
-            )
-        }
+        "i_mf_theta60_range" | "paper_i_mf_theta60_range" => i_mf(&pick(&orifice_series_100), 0.71, 0.77),
+        "i_mf_angle_range" | "paper_i_mf_angle_range" => i_mf(&pick(&angle_series), 0.68, 0.84),
         "i_lmf_d24r" | "paper_i_lmf_d24r" => match named("d24r_theta60_kt100") {
             Some(c) => (
                 format!("lower half {}, upper half {}", c.pm("i_lmf_lower", 3), c.pm("i_lmf_upper", 3)),

@@ -1,0 +1,256 @@
+//! `sablier run`: a new run or a resumed one, driven to its end with progress, ETA, Ctrl-C
+//! (checkpoint and stop) and the end-of-run summary.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sablier::Error;
+use sablier::contact::{LiggghtsHertzHistory, ThesisContact};
+use sablier::io::RunWriter;
+use sablier::io::checkpoint::{self, AnyRun};
+use sablier::run::{Phase, Run};
+use sablier::scene::{Law, SceneLaw};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+fn free_folder(base: PathBuf) -> PathBuf {
+    if !base.exists() {
+        return base;
+    }
+    (2..).map(|k| PathBuf::from(format!("{}-{k}", base.display()))).find(|p| !p.exists()).expect("a free name")
+}
+
+pub(crate) fn new_run(
+    scene: Option<PathBuf>,
+    sets: &[String],
+    out: Option<PathBuf>,
+    overwrite: bool,
+    force: bool,
+    seed: Option<u64>,
+    quiet: bool,
+) -> Result<i32, Error> {
+    let mut scene = crate::load(scene.as_deref(), sets)?;
+    if let Some(s) = seed {
+        scene.seed = s;
+    }
+    let advice = scene.advice()?;
+    let dt = scene.time_step()?;
+    if !force {
+        advice.check(dt)?;
+    }
+    let dir = match out {
+        Some(o) => o,
+        None => free_folder(PathBuf::from("runs").join(&scene.name)),
+    };
+    if overwrite && dir.exists() {
+        if !dir.join("scene.toml").exists() {
+            return Err(Error::invalid("out", dir.display(), "a sablier run folder (with scene.toml) to overwrite"));
+        }
+        std::fs::remove_dir_all(&dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+    }
+    let mut log = format!("{advice}\n");
+    if !quiet {
+        println!("{advice}");
+    }
+    match scene.law() {
+        Law::Thesis(_) => {
+            let run = Run::<ThesisContact>::new(scene, dt)?;
+            let writer = RunWriter::create(&dir, &run, false)?;
+            drive(run, writer, quiet, &mut log)
+        }
+        Law::Liggghts(_) => {
+            let run = Run::<LiggghtsHertzHistory>::new(scene, dt)?;
+            let writer = RunWriter::create(&dir, &run, false)?;
+            drive(run, writer, quiet, &mut log)
+        }
+    }
+}
+
+pub(crate) fn resume_run(dir: &Path, quiet: bool) -> Result<i32, Error> {
+    let mut log = format!("resumed from {}\n", dir.join("checkpoint.bin").display());
+    match checkpoint::read(&dir.join("checkpoint.bin"))? {
+        AnyRun::Thesis(run) => {
+            let writer = RunWriter::create(dir, &run, true)?;
+            drive(*run, writer, quiet, &mut log)
+        }
+        AnyRun::Liggghts(run) => {
+            let writer = RunWriter::create(dir, &run, true)?;
+            drive(*run, writer, quiet, &mut log)
+        }
+    }
+}
+
+fn append_log(dir: &Path, text: &str) {
+    if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(dir.join("run.log")) {
+        let _ = f.write_all(text.as_bytes());
+    }
+}
+
+fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: &mut String) -> Result<i32, Error> {
+    static HANDLER: std::sync::Once = std::sync::Once::new();
+    // One handler per process, for every run it drives (a study drives several).
+    HANDLER.call_once(|| {
+        let _ = ctrlc::set_handler(|| crate::INTERRUPTED.store(true, Ordering::SeqCst));
+    });
+    let interrupted = &crate::INTERRUPTED;
+    let dir = writer.dir.clone();
+    let s = &run.scene;
+    let head = format!(
+        "run `{}`: {} grains, {:?} Θ = {}°, D = {:.1} R, {:?} law; dt = {:.3e} s; outputs in {}\n",
+        s.name,
+        run.world.particles.len(),
+        run.container.kind,
+        s.geometry.theta_deg,
+        s.geometry.orifice_diameter / s.grains.radius,
+        s.model.kind,
+        run.world.dt,
+        dir.display()
+    );
+    log.push_str(&head);
+    if !quiet {
+        print!("{head}");
+    }
+    append_log(&dir, log);
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30.cyan/blue} {percent:>3}% {msg} ETA {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let start_step = run.world.step_count;
+    let mut last_report = Instant::now();
+    let mut last_log_permille = 0;
+    let mut last_log = Instant::now();
+    let mut phase = run.phase;
+    // The time loop runs inside the thread pool, so that a step's parallel loops run inline on this
+    // worker when they are too small to split, instead of waking a worker for each.
+    let outcome = rayon::scope(|_| -> Result<Option<i32>, Error> {
+        while !run.finished() {
+            // As far as the next bookkeeping, 200 steps at most between the checks for an
+            // interruption and the progress line below (under a second on 20,000 grains).
+            let due = match run.steps(200) {
+                Ok(d) => d,
+                Err(e) => {
+                    bar.abandon();
+                    append_log(&dir, &format!("error: {e}\n"));
+                    return Err(e);
+                }
+            };
+            writer.write(&run, &due)?;
+            if run.phase != phase {
+                phase = run.phase;
+                let msg = match phase {
+                    Phase::Discharging => format!(
+                        "t = {:.4} s: orifice opened (kinetic energy {:.3e} J, packing fraction {})\n",
+                        run.world.time,
+                        run.world.particles.kinetic_energy(),
+                        run.packing_fraction.map_or("n/a".into(), |p| format!("{p:.3}"))
+                    ),
+                    _ => format!("t = {:.4} s: discharge over\n", run.world.time),
+                };
+                bar.println(msg.trim_end());
+                append_log(&dir, &msg);
+            }
+            if interrupted.load(Ordering::Relaxed) {
+                writer.tables(&run)?;
+                checkpoint::write(&dir.join("checkpoint.bin"), &run)?;
+                bar.abandon();
+                let msg = format!(
+                    "interrupted at t = {:.4} s (step {}); checkpoint written: resume with `sablier run --resume {}`\n",
+                    run.world.time,
+                    run.world.step_count,
+                    dir.display()
+                );
+                eprint!("{msg}");
+                append_log(&dir, &msg);
+                return Ok(Some(130));
+            }
+            if last_report.elapsed().as_secs_f64() > 0.5 {
+                last_report = Instant::now();
+                let end = run.end_time();
+                let permille = ((run.world.time / end) * 1000.0) as u64;
+                let rate = (run.world.step_count - start_step) as f64 / start.elapsed().as_secs_f64();
+                let flow = run.recent_rate(0.1).map_or(String::from("closed"), |w| format!("{w:.3} kg/s"));
+                let msg = format!("t = {:.3}/{:.3} s  {:.0} steps/s  outflow {flow}", run.world.time, end, rate);
+                bar.set_position(permille.min(1000));
+                bar.set_message(msg.clone());
+                // The log (and stdout when no progress bar can be drawn) gets a line every 5 % of the run
+                // or every minute, whichever comes first.
+                if permille >= last_log_permille + 50 || last_log.elapsed().as_secs() >= 60 {
+                    last_log_permille = permille;
+                    last_log = Instant::now();
+                    let eta = (end - run.world.time) / run.world.dt / rate;
+                    let line = format!("{msg}  ETA {eta:.0} s\n");
+                    append_log(&dir, &line);
+                    if !quiet && bar.is_hidden() {
+                        print!("{line}");
+                    }
+                }
+            }
+        }
+        Ok(None)
+    })?;
+    if let Some(code) = outcome {
+        return Ok(code);
+    }
+    bar.finish_and_clear();
+    writer.tables(&run)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let steps = (run.world.step_count - start_step) as f64;
+    let n = run.world.particles.len() as f64;
+    let beverloo = run.beverloo();
+    let mut rows: Vec<(&str, f64, &str)> = vec![
+        ("grains", n, "1"),
+        ("time_step", run.world.dt, "s"),
+        ("simulated_time", run.world.time, "s"),
+        ("opening_time", run.open_step.map_or(f64::NAN, |s| s as f64 * run.world.dt), "s"),
+        ("packing_fraction_at_opening", run.packing_fraction.unwrap_or(f64::NAN), "1"),
+        ("grains_discharged", run.outflow.as_ref().map_or(0.0, |c| c.total() as f64), "1"),
+        ("grains_reinserted", run.reinserted as f64, "1"),
+        ("beverloo_mass_rate", beverloo, "kg/s"),
+        ("wall_time", elapsed, "s"),
+        ("steps_per_second", steps / elapsed, "1/s"),
+        ("grain_steps_per_second", steps * n / elapsed, "1/s"),
+    ];
+    let mut text = String::new();
+    match run.steady_rate() {
+        Some(r) => {
+            rows.extend([
+                ("steady_mass_rate", r.mass_rate, "kg/s"),
+                ("steady_mass_rate_error", r.mass_rate_error, "kg/s"),
+                ("steady_grain_rate", r.grain_rate, "1/s"),
+                ("steady_grain_rate_error", r.grain_rate_error, "1/s"),
+                ("steady_window", r.window, "s"),
+                ("ratio_to_beverloo", r.mass_rate / beverloo, "1"),
+            ]);
+            text += &format!(
+                "discharge rate {:.4} ± {:.4} kg/s ({:.1} ± {:.1} grains/s) over {:.2} s in {} blocks; \
+                 Beverloo (C = 0.58, k = 1.5, packing fraction {:.3}) {:.4} kg/s; ratio {:.3}\n",
+                r.mass_rate,
+                r.mass_rate_error,
+                r.grain_rate,
+                r.grain_rate_error,
+                r.window,
+                r.blocks,
+                run.packing_fraction.unwrap_or(0.6),
+                beverloo,
+                r.mass_rate / beverloo
+            );
+        }
+        None => text += "discharge too short for a steady-state rate (see discharge.transient)\n",
+    }
+    writer.summary(&rows)?;
+    text += &format!(
+        "done: {} steps in {:.1} s ({:.0} steps/s, {:.2e} grain-steps/s)\noutputs: {}/ (summary.csv, discharge.csv, \
+         energy.csv, snapshots/, vtk/grains.pvd, checkpoint.bin, run.log)\n",
+        steps,
+        elapsed,
+        steps / elapsed,
+        steps * n / elapsed,
+        dir.display()
+    );
+    print!("{text}");
+    append_log(&dir, &text);
+    Ok(0)
+}

@@ -1,0 +1,245 @@
+//! `sablier validate liggghts CASE`: the LIGGGHTS cross-validation families (collisions, clumps,
+//! hopper, incline), live or against the stored references, with their tolerances
+//! ([`sablier::validate`]).
+
+use sablier::Error;
+use std::path::{Path, PathBuf};
+
+type Reference = Vec<(String, String, f64)>;
+type LiveRun = Box<dyn Fn() -> Result<(Reference, String), Error>>;
+type Compare = Box<dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>>;
+
+pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Result<i32, Error> {
+    use sablier::validate::liggghts;
+    if code != "liggghts" {
+        return Err(Error::invalid("code", code, "liggghts"));
+    }
+    let families: &[&str] = match case {
+        "all" => &["collisions", "incline", "clumps", "hopper"],
+        "collisions" => &["collisions"],
+        "incline" => &["incline"],
+        "clumps" => &["clumps"],
+        "hopper" => &["hopper"],
+        _ => return Err(Error::invalid("case", case, "collisions, incline, clumps, hopper or all")),
+    };
+    let mut failures = 0;
+    for &family in families {
+        let work = Path::new("validation/scratch").join(family);
+        let (live_run, compare): (LiveRun, Compare) = match family {
+            "collisions" => (
+                Box::new(move || {
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in liggghts::collision_cases() {
+                        let (r, v) = liggghts::run_liggghts(&c, &work.join(&c.name))?;
+                        version = v;
+                        rows.extend(r.quantities().into_iter().map(|(q, x)| (c.name.clone(), q, x)));
+                    }
+                    Ok((rows, version))
+                }),
+                Box::new(|reference: &Reference| {
+                    let mut rows = Vec::new();
+                    for c in liggghts::collision_cases() {
+                        rows.extend(liggghts::compare(
+                            &c,
+                            &liggghts::run_sablier(&c)?,
+                            reference,
+                            sablier::validate::COLLISION_TOLERANCE,
+                        ));
+                    }
+                    Ok(rows)
+                }),
+            ),
+            "clumps" => (
+                Box::new(move || {
+                    use sablier::validate::clumps;
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in clumps::clump_drop_cases() {
+                        let (q, v) = clumps::run_liggghts_clump(&c, &work.join(&c.name))?;
+                        version = v;
+                        rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
+                    }
+                    let c = clumps::clump_pack_case();
+                    let (q, _) = clumps::run_liggghts_pack(&c, &work.join(&c.name))?;
+                    rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
+                    Ok((rows, version))
+                }),
+                Box::new(|reference: &Reference| {
+                    use sablier::validate::clumps;
+                    let mut rows = Vec::new();
+                    for c in clumps::clump_drop_cases() {
+                        let ours = clumps::run_sablier_clump(&c, reference, c.dt)?;
+                        rows.extend(clumps::compare_clump(&c, &ours, reference, sablier::validate::CLUMP_TOLERANCE));
+                    }
+                    let c = clumps::clump_pack_case();
+                    let mut runs = vec![clumps::run_sablier_pack(&c, reference, 0.0)?];
+                    for shift in clumps::PACK_SHIFTS {
+                        runs.push(clumps::run_sablier_pack(&c, reference, shift)?);
+                    }
+                    rows.extend(clumps::compare_pack(&c, &runs, reference, sablier::validate::hopper::T99_4DOF));
+                    Ok(rows)
+                }),
+            ),
+            "hopper" => (
+                Box::new(move || {
+                    use sablier::validate::hopper;
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in hopper::hopper_cases() {
+                        println!("hopper: LIGGGHTS on {} ({} grains) ...", c.name, c.grains);
+                        let (rec, v) = hopper::run_liggghts_hopper(&c, &work.join(&c.name), reuse)?;
+                        version = v;
+                        rows.extend(hopper::reference_rows(&c, &hopper::quantities(&c, &rec)?));
+                    }
+                    Ok((rows, version))
+                }),
+                Box::new(move |reference: &Reference| {
+                    use sablier::validate::hopper;
+                    let mut rows = Vec::new();
+                    for c in hopper::hopper_cases() {
+                        println!("hopper: sablier on {} ({} grains, 1 thread) ...", c.name, c.grains);
+                        let ours = hopper::sablier_side(&c, true)?;
+                        rows.extend(hopper::compare_settling(&c, &ours, reference));
+                        rows.extend(hopper::compare_discharge(&c, &ours[0], reference));
+                        rows.extend(hopper::compare_run_time(&c, &ours[0], reference));
+                        // Tracked plots change only with --store; otherwise they go to runs/validate/.
+                        let dir = Path::new(if store { "validation/results" } else { "runs/validate" });
+                        std::fs::create_dir_all(dir)
+                            .map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+                        let files = hopper::plots(&c, &ours[0], reference, dir)?;
+                        println!("  {} plots in {}/", files.len(), dir.display());
+                    }
+                    Ok(rows)
+                }),
+            ),
+            _ => (
+                Box::new(move || {
+                    let mut rows = Vec::new();
+                    let mut version = String::new();
+                    for c in liggghts::incline_cases() {
+                        let (q, v) = liggghts::run_liggghts_incline(&c, &work.join(&c.name))?;
+                        version = v;
+                        rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
+                    }
+                    Ok((rows, version))
+                }),
+                Box::new(|reference: &Reference| {
+                    let mut rows = Vec::new();
+                    for c in liggghts::incline_cases() {
+                        let ours = liggghts::run_sablier_incline(&c)?;
+                        rows.extend(liggghts::compare_incline(
+                            &c,
+                            &ours,
+                            reference,
+                            sablier::validate::INCLINE_TOLERANCE,
+                        ));
+                    }
+                    Ok(rows)
+                }),
+            ),
+        };
+        failures += validate_family(family, live, store, &*live_run, &*compare)?;
+    }
+    Ok(if failures == 0 { 0 } else { 1 })
+}
+
+/// Compare one case family with LIGGGHTS (stored or live); returns the number of failures.
+fn validate_family(
+    family: &str,
+    live: bool,
+    store: bool,
+    live_run: &dyn Fn() -> Result<(Reference, String), Error>,
+    compare: &dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>,
+) -> Result<usize, Error> {
+    use sablier::validate::liggghts;
+    let reference_path = PathBuf::from(format!("reference-data/liggghts/{family}.csv"));
+    let stored = match std::fs::read_to_string(&reference_path) {
+        Ok(t) => liggghts::read_reference(&t),
+        Err(e) if live && store => {
+            let _ = e;
+            Vec::new()
+        }
+        Err(e) => return Err(Error::Io { path: reference_path.display().to_string(), source: e }),
+    };
+    let mut drifted = false;
+    let reference = if live {
+        let (fresh, version) = live_run()?;
+        let mut drift = 0;
+        for (c, q, x) in &fresh {
+            if q.starts_with("walltime") {
+                continue; // run times vary from run to run
+            }
+            match stored.iter().find(|(sc, sq, _)| sc == c && sq == q) {
+                Some((_, _, y)) if (x - y).abs() <= 1e-12 * x.abs().max(y.abs()).max(1e-30) => {}
+                other => {
+                    drift += 1;
+                    if !store {
+                        println!("LIGGGHTS now gives {c} {q} = {x:e}, stored: {:?}", other.map(|o| o.2));
+                    }
+                }
+            }
+        }
+        println!(
+            "{family}: live LIGGGHTS ({version}): {} of {} values equal the stored reference",
+            fresh.len() - drift,
+            fresh.len()
+        );
+        drifted = drift > 0 && !store;
+        if store {
+            let mut csv = format!(
+                "# LIGGGHTS results ({family}) for sablier's harness (src/validate/liggghts.rs)\n# {version}\n"
+            );
+            csv.push_str(&format!(
+                "# command: sablier validate liggghts {family} --live --store ({})\n# date: {}\ncase,quantity,value\n",
+                if family == "hopper" {
+                    "decks: reference-data/liggghts/hopper/*.in; data and STL regenerated in validation/scratch/hopper/*/"
+                        .to_string()
+                } else {
+                    format!("inputs: validation/scratch/{family}/*/")
+                },
+                super::chrono_free_date()
+            ));
+            for (c, q, x) in &fresh {
+                csv.push_str(&format!("{c},{q},{x:.17e}\n"));
+            }
+            std::fs::create_dir_all("reference-data/liggghts")
+                .map_err(|e| Error::Io { path: "reference-data/liggghts".into(), source: e })?;
+            sablier::io::write_atomic(&reference_path, csv.as_bytes())?;
+            println!("LIGGGHTS results stored in {}", reference_path.display());
+            if family == "hopper" {
+                // The decks are small and name every setting; the data files and the STL cone are
+                // regenerated deterministically by the command.
+                let decks = Path::new("reference-data/liggghts/hopper");
+                std::fs::create_dir_all(decks)
+                    .map_err(|e| Error::Io { path: decks.display().to_string(), source: e })?;
+                for c in sablier::validate::hopper::hopper_cases() {
+                    let from = Path::new("validation/scratch/hopper").join(&c.name).join("in.case");
+                    let to = decks.join(format!("{}.in", c.name));
+                    std::fs::copy(&from, &to).map_err(|e| Error::Io { path: from.display().to_string(), source: e })?;
+                }
+                println!("LIGGGHTS decks stored in {}", decks.display());
+            }
+        }
+        fresh
+    } else {
+        stored
+    };
+    let rows = compare(&reference)?;
+    let table = liggghts::markdown(&rows);
+    print!("{table}");
+    std::fs::create_dir_all("validation/results")
+        .map_err(|e| Error::Io { path: "validation/results".into(), source: e })?;
+    sablier::io::write_atomic(Path::new(&format!("validation/results/liggghts_{family}.md")), table.as_bytes())?;
+    let bad = rows.iter().filter(|r| !r.agrees()).count();
+    let worst = rows.iter().map(|r| r.difference).fold(0.0, f64::max);
+    println!(
+        "{family}: {} of {} quantities agree (largest relative difference {worst:.2e})",
+        rows.len() - bad,
+        rows.len()
+    );
+    if drifted {
+        println!("the stored LIGGGHTS reference is out of date: re-run with --live --store and review the change");
+    }
+    Ok(bad + usize::from(drifted))
+}
