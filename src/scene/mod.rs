@@ -20,7 +20,11 @@
 
 pub mod fill;
 pub mod geometry;
+mod law;
 pub mod reinsert;
+mod validate;
+
+pub use law::{Law, SceneLaw};
 
 pub use geometry::Container;
 
@@ -46,12 +50,8 @@ pub mod as_toml {
 
 use crate::Error;
 use crate::clump::ClumpTemplate;
-use crate::contact::{
-    CundallStrackLuding, HertzCoefficient, LiggghtsHertzHistory, SlipRule, SpringReference, SpringRotation,
-    ThesisContact,
-};
+use crate::contact::{SlipRule, SpringReference, SpringRotation, ThesisContact};
 use crate::integrate::{GearCoefficients, Integrator};
-use crate::stability::{self, TimeStepAdvice};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -441,58 +441,7 @@ pub enum SnapshotColumns {
     Analysis,
 }
 
-/// The law a scene runs with, monomorphised once at the start of a run.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Law {
-    /// The thesis model.
-    Thesis(ThesisContact),
-    /// LIGGGHTS `hertz tangential history`.
-    Liggghts(LiggghtsHertzHistory),
-}
-
-/// A law a scene can name: taken out of the scene's [`Law`] by [`SceneLaw::of`], tagged in
-/// checkpoints by [`SceneLaw::TAG`]. Every driver builds its run through [`crate::run::Run::new`],
-/// which takes the law from the scene, and a restored run takes it from its scene text again, so
-/// the law never travels apart from the keys that define it. Its [`Default`] is only a
-/// placeholder for deserialising, replaced at once.
-pub trait SceneLaw: crate::contact::ContactLaw + Default {
-    /// The checkpoint header's law byte.
-    const TAG: u8;
-    /// This law, if the scene's law is one.
-    fn of(law: Law) -> Option<Self>;
-}
-
-impl SceneLaw for ThesisContact {
-    const TAG: u8 = 0;
-    fn of(law: Law) -> Option<Self> {
-        match law {
-            Law::Thesis(l) => Some(l),
-            Law::Liggghts(_) => None,
-        }
-    }
-}
-
-impl SceneLaw for LiggghtsHertzHistory {
-    const TAG: u8 = 1;
-    fn of(law: Law) -> Option<Self> {
-        match law {
-            Law::Liggghts(l) => Some(l),
-            Law::Thesis(_) => None,
-        }
-    }
-}
-
 impl Scene {
-    /// The grain-grain and the grain-wall law of this scene, as a `L`; an error naming
-    /// `model.kind` if the scene's law is another.
-    pub fn laws<L: SceneLaw>(&self) -> Result<(L, L), Error> {
-        let law = L::of(self.law()).ok_or_else(|| {
-            Error::invalid("model.kind", format!("{:?}", self.model.kind), "the law this run was built for")
-        })?;
-        let (mu_static, mu_dynamic) = self.wall_friction();
-        Ok((law, law.with_friction(mu_static, mu_dynamic)))
-    }
-
     /// The built-in scene of `sablier run`: 2,000 grains in a Θ = 60°, D = 8R hopper, random fill,
     /// 0.15 s settling, 0.6 s discharge with reinsertion; the thesis contact law.
     pub fn default_small() -> Self {
@@ -638,276 +587,10 @@ impl Scene {
         }
     }
 
-    /// The contact law.
-    pub fn law(&self) -> Law {
-        let m = &self.model;
-        match m.kind {
-            ModelKind::Thesis => Law::Thesis(ThesisContact {
-                e: HertzCoefficient(m.e),
-                damping: m.damping,
-                tangential: CundallStrackLuding {
-                    mu_static: m.mu_static,
-                    mu_dynamic: m.mu_dynamic,
-                    stiffness: m.k_t,
-                    damping: m.gamma_t,
-                    slip: m.slip_rule,
-                    rotation: m.spring_rotation,
-                    reference: m.spring,
-                },
-            }),
-            ModelKind::Liggghts => Law::Liggghts(LiggghtsHertzHistory {
-                limit_force: m.limit_force,
-                ..LiggghtsHertzHistory::from_material(m.young, m.poisson, m.restitution, m.friction)
-            }),
-        }
-    }
-
-    /// Friction coefficients (static, dynamic) of the grain-wall contacts: the wall keys, or the
-    /// grains' values where unset (a law with one coefficient uses the first).
-    pub fn wall_friction(&self) -> (f64, f64) {
-        let m = &self.model;
-        match m.kind {
-            ModelKind::Thesis => (m.wall_mu_static.unwrap_or(m.mu_static), m.wall_mu_dynamic.unwrap_or(m.mu_dynamic)),
-            ModelKind::Liggghts => {
-                let mu = m.wall_friction.unwrap_or(m.friction);
-                (mu, mu)
-            }
-        }
-    }
-
     /// The container with every derived size.
     pub fn container(&self) -> Container {
         Container::of(self)
     }
-
-    /// The time-step advice for this scene's law, grains, walls and integrator.
-    pub fn advice(&self) -> Result<TimeStepAdvice, Error> {
-        let args = (self.min_radius(), self.grains.density, self.integration.impact_speed, Some(self.edge_radius()));
-        let integrator = self.integrator();
-        match self.law() {
-            Law::Thesis(l) => stability::advise(&l, args.0, args.1, args.2, args.3, &integrator),
-            Law::Liggghts(l) => stability::advise(&l, args.0, args.1, args.2, args.3, &integrator),
-        }
-    }
-
-    /// The time step the run uses (s): the one given, or the advised one.
-    pub fn time_step(&self) -> Result<f64, Error> {
-        match self.integration.dt {
-            Some(dt) => Ok(dt),
-            None => Ok(self.advice()?.advised),
-        }
-    }
-
-    /// Check every parameter against its allowed range. Does not check the time step against the
-    /// stability limit (see [`TimeStepAdvice::check`]) nor that the grains fit (the fill does).
-    pub fn validate(&self) -> Result<(), Error> {
-        let g = &self.grains;
-        positive("grains.radius", g.radius, "m")?;
-        positive("grains.density", g.density, "kg/m³")?;
-        positive("gravity", self.gravity, "m/s²")?;
-        if g.count == 0 {
-            return Err(Error::invalid("grains.count", 0, "at least 1 grain"));
-        }
-        if g.count > u32::MAX as usize / 2 {
-            return Err(Error::invalid("grains.count", g.count, "at most 2^31 grains"));
-        }
-        if !(0.0..0.5).contains(&g.radius_tolerance) {
-            return Err(Error::invalid("grains.radius_tolerance", g.radius_tolerance, "0 <= tolerance < 0.5"));
-        }
-        self.validate_shape()?;
-        let geo = &self.geometry;
-        match geo.kind {
-            GeometryKind::Hopper if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) => {
-                return Err(Error::invalid("geometry.theta_deg", geo.theta_deg, "an angle in (0, 90) degrees"));
-            }
-            GeometryKind::Silo if !(geo.theta_deg >= 0.0 && geo.theta_deg < 90.0) => {
-                return Err(Error::invalid(
-                    "geometry.theta_deg",
-                    geo.theta_deg,
-                    "an angle in [0, 90) degrees (0: a flat-bottomed silo)",
-                ));
-            }
-            _ => {}
-        }
-        positive("geometry.orifice_diameter", geo.orifice_diameter, "m")?;
-        if let Some(r) = geo.top_radius {
-            positive("geometry.top_radius", r, "m")?;
-            if geo.orifice_diameter >= 2.0 * r {
-                return Err(Error::invalid(
-                    "geometry.orifice_diameter",
-                    geo.orifice_diameter,
-                    &format!("less than the top diameter 2 top_radius = {} m", 2.0 * r),
-                ));
-            }
-        }
-        match (geo.kind, geo.height) {
-            (GeometryKind::Hopper, Some(h)) => {
-                return Err(Error::invalid("geometry.height", h, "unset for a hopper (only a silo has a height)"));
-            }
-            (GeometryKind::Silo, Some(h)) => positive("geometry.height", h, "m")?,
-            _ => {}
-        }
-        if let Some(rg) = geo.edge_radius {
-            positive("geometry.edge_radius", rg, "m")?;
-        }
-        let m = &self.model;
-        match m.kind {
-            ModelKind::Thesis => {
-                positive("model.e", m.e, "Pa")?;
-                non_negative("model.damping", m.damping, "s")?;
-                non_negative("model.mu_static", m.mu_static, "")?;
-                if !(m.mu_dynamic >= 0.0 && m.mu_dynamic <= m.mu_static) {
-                    return Err(Error::invalid(
-                        "model.mu_dynamic",
-                        m.mu_dynamic,
-                        &format!("0 <= mu_dynamic <= mu_static = {}", m.mu_static),
-                    ));
-                }
-                positive("model.k_t", m.k_t, "N/m")?;
-                non_negative("model.gamma_t", m.gamma_t, "kg/s")?;
-                if m.wall_friction.is_some() {
-                    return Err(Error::invalid(
-                        "model.wall_friction",
-                        m.wall_friction.unwrap_or_default(),
-                        "only with model.kind = \"liggghts\"; the thesis law takes wall_mu_static, wall_mu_dynamic",
-                    ));
-                }
-                let (ws, wd) = self.wall_friction();
-                non_negative("model.wall_mu_static", ws, "")?;
-                if !(wd >= 0.0 && wd <= ws) {
-                    return Err(Error::invalid(
-                        "model.wall_mu_dynamic",
-                        wd,
-                        &format!("0 <= wall_mu_dynamic <= wall_mu_static = {ws}"),
-                    ));
-                }
-            }
-            ModelKind::Liggghts => {
-                positive("model.young", m.young, "Pa")?;
-                if !(m.poisson > -1.0 && m.poisson < 0.5) {
-                    return Err(Error::invalid("model.poisson", m.poisson, "-1 < poisson < 0.5"));
-                }
-                if !(m.restitution > 0.0 && m.restitution <= 1.0) {
-                    return Err(Error::invalid("model.restitution", m.restitution, "0 < restitution <= 1"));
-                }
-                non_negative("model.friction", m.friction, "")?;
-                if m.wall_mu_static.is_some() || m.wall_mu_dynamic.is_some() {
-                    return Err(Error::invalid(
-                        "model.wall_mu_static",
-                        m.wall_mu_static.or(m.wall_mu_dynamic).unwrap_or_default(),
-                        "only with model.kind = \"thesis\"; the LIGGGHTS law takes wall_friction",
-                    ));
-                }
-                non_negative("model.wall_friction", self.wall_friction().0, "")?;
-            }
-        }
-        let i = &self.integration;
-        if let Some(dt) = i.dt {
-            positive("integration.dt", dt, "s")?;
-        }
-        positive("integration.impact_speed", i.impact_speed, "m/s")?;
-        if let Some(s) = i.skin {
-            positive("integration.skin", s, "m")?;
-        }
-        let f = &self.fill;
-        if let Some(s) = f.spacing
-            && !(s >= 2.0 * self.max_radius() && s.is_finite())
-        {
-            return Err(Error::invalid(
-                "fill.spacing",
-                s,
-                &format!(">= the largest grain diameter, {} m", 2.0 * self.max_radius()),
-            ));
-        }
-        if let Some(gap) = f.gap {
-            non_negative("fill.gap", gap, "m")?;
-        }
-        non_negative("fill.initial_speed", f.initial_speed, "m/s")?;
-        non_negative("fill.settle_energy", f.settle_energy, "J")?;
-        non_negative("fill.settle_min_time", f.settle_min_time, "s")?;
-        if !(f.settle_max_time >= f.settle_min_time && f.settle_max_time.is_finite()) {
-            return Err(Error::invalid(
-                "fill.settle_max_time",
-                f.settle_max_time,
-                &format!(">= settle_min_time = {} s", f.settle_min_time),
-            ));
-        }
-        let d = &self.discharge;
-        non_negative("discharge.duration", d.duration, "s")?;
-        positive("discharge.reinsert_interval", d.reinsert_interval, "s")?;
-        if let Some(b) = d.reinsert_below {
-            positive("discharge.reinsert_below", b, "m")?;
-        }
-        non_negative("discharge.transient", d.transient, "s")?;
-        positive("discharge.rate_bin", d.rate_bin, "s")?;
-        let o = &self.output;
-        non_negative("output.snapshot_interval", o.snapshot_interval, "s")?;
-        non_negative("output.vtk_interval", o.vtk_interval, "s")?;
-        non_negative("output.checkpoint_interval", o.checkpoint_interval, "s")?;
-        positive("output.energy_interval", o.energy_interval, "s")?;
-        // Sizes that depend on several fields.
-        self.container().validate(self)
-    }
-}
-
-impl Scene {
-    /// The shape keys: distances for dimers and trimers, members for clumps, nothing extra for
-    /// spheres; clumps with unequal principal moments need Gear-5 (its rotation scheme, eq. 4.8-4.12).
-    fn validate_shape(&self) -> Result<(), Error> {
-        let g = &self.grains;
-        match g.shape {
-            Shape::Sphere | Shape::Dimer | Shape::Trimer if !g.members.is_empty() => {
-                return Err(Error::invalid(
-                    "grains.members",
-                    format!("{} members", g.members.len()),
-                    "only with grains.shape = \"clump\"",
-                ));
-            }
-            Shape::Sphere | Shape::Clump if g.member_distance.is_some() => {
-                return Err(Error::invalid(
-                    "grains.member_distance",
-                    g.member_distance.unwrap_or_default(),
-                    "only with grains.shape = \"dimer\" or \"trimer\"",
-                ));
-            }
-            Shape::Clump if g.members.is_empty() => {
-                return Err(Error::invalid(
-                    "grains.members",
-                    "none",
-                    "at least one [x, y, z, r] (m) for shape = \"clump\"",
-                ));
-            }
-            _ => {}
-        }
-        if let Some(d) = g.member_distance {
-            positive("grains.member_distance", d, "m")?;
-        }
-        for (k, m) in g.members.iter().enumerate() {
-            if !m.iter().all(|x| x.is_finite()) || m[3] <= 0.0 {
-                return Err(Error::invalid(
-                    &format!("grains.members[{k}]"),
-                    format!("{m:?}"),
-                    "[x, y, z, r] (m), finite, with r > 0",
-                ));
-            }
-        }
-        if g.shape != Shape::Sphere && self.integration.integrator == IntegratorKind::Verlet {
-            return Err(Error::invalid(
-                "integration.integrator",
-                "verlet",
-                "\"gear5\" or \"gear5_position\" for clumps (Verlet's rotation is for spheres)",
-            ));
-        }
-        Ok(())
-    }
-}
-
-fn positive(key: &str, v: f64, unit: &str) -> Result<(), Error> {
-    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value > 0 {unit}"))) }
-}
-
-fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Error> {
-    if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value >= 0 {unit}"))) }
 }
 
 /// A TOML error as an [`Error::Scene`], with the nearest known key when a key is unknown.

@@ -1,0 +1,217 @@
+//! Every scene key checked against its allowed range, naming the key, the value and the range.
+
+use super::{GeometryKind, IntegratorKind, ModelKind, Scene, Shape};
+use crate::Error;
+
+impl Scene {
+    /// Check every parameter against its allowed range. Does not check the time step against the
+    /// stability limit (see [`crate::stability::TimeStepAdvice::check`]) nor that the grains fit (the fill does).
+    pub fn validate(&self) -> Result<(), Error> {
+        let g = &self.grains;
+        positive("grains.radius", g.radius, "m")?;
+        positive("grains.density", g.density, "kg/m³")?;
+        positive("gravity", self.gravity, "m/s²")?;
+        if g.count == 0 {
+            return Err(Error::invalid("grains.count", 0, "at least 1 grain"));
+        }
+        if g.count > u32::MAX as usize / 2 {
+            return Err(Error::invalid("grains.count", g.count, "at most 2^31 grains"));
+        }
+        if !(0.0..0.5).contains(&g.radius_tolerance) {
+            return Err(Error::invalid("grains.radius_tolerance", g.radius_tolerance, "0 <= tolerance < 0.5"));
+        }
+        self.validate_shape()?;
+        let geo = &self.geometry;
+        match geo.kind {
+            GeometryKind::Hopper if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) => {
+                return Err(Error::invalid("geometry.theta_deg", geo.theta_deg, "an angle in (0, 90) degrees"));
+            }
+            GeometryKind::Silo if !(geo.theta_deg >= 0.0 && geo.theta_deg < 90.0) => {
+                return Err(Error::invalid(
+                    "geometry.theta_deg",
+                    geo.theta_deg,
+                    "an angle in [0, 90) degrees (0: a flat-bottomed silo)",
+                ));
+            }
+            _ => {}
+        }
+        positive("geometry.orifice_diameter", geo.orifice_diameter, "m")?;
+        if let Some(r) = geo.top_radius {
+            positive("geometry.top_radius", r, "m")?;
+            if geo.orifice_diameter >= 2.0 * r {
+                return Err(Error::invalid(
+                    "geometry.orifice_diameter",
+                    geo.orifice_diameter,
+                    &format!("less than the top diameter 2 top_radius = {} m", 2.0 * r),
+                ));
+            }
+        }
+        match (geo.kind, geo.height) {
+            (GeometryKind::Hopper, Some(h)) => {
+                return Err(Error::invalid("geometry.height", h, "unset for a hopper (only a silo has a height)"));
+            }
+            (GeometryKind::Silo, Some(h)) => positive("geometry.height", h, "m")?,
+            _ => {}
+        }
+        if let Some(rg) = geo.edge_radius {
+            positive("geometry.edge_radius", rg, "m")?;
+        }
+        let m = &self.model;
+        match m.kind {
+            ModelKind::Thesis => {
+                positive("model.e", m.e, "Pa")?;
+                non_negative("model.damping", m.damping, "s")?;
+                non_negative("model.mu_static", m.mu_static, "")?;
+                if !(m.mu_dynamic >= 0.0 && m.mu_dynamic <= m.mu_static) {
+                    return Err(Error::invalid(
+                        "model.mu_dynamic",
+                        m.mu_dynamic,
+                        &format!("0 <= mu_dynamic <= mu_static = {}", m.mu_static),
+                    ));
+                }
+                positive("model.k_t", m.k_t, "N/m")?;
+                non_negative("model.gamma_t", m.gamma_t, "kg/s")?;
+                if m.wall_friction.is_some() {
+                    return Err(Error::invalid(
+                        "model.wall_friction",
+                        m.wall_friction.unwrap_or_default(),
+                        "only with model.kind = \"liggghts\"; the thesis law takes wall_mu_static, wall_mu_dynamic",
+                    ));
+                }
+                let (ws, wd) = self.wall_friction();
+                non_negative("model.wall_mu_static", ws, "")?;
+                if !(wd >= 0.0 && wd <= ws) {
+                    return Err(Error::invalid(
+                        "model.wall_mu_dynamic",
+                        wd,
+                        &format!("0 <= wall_mu_dynamic <= wall_mu_static = {ws}"),
+                    ));
+                }
+            }
+            ModelKind::Liggghts => {
+                positive("model.young", m.young, "Pa")?;
+                if !(m.poisson > -1.0 && m.poisson < 0.5) {
+                    return Err(Error::invalid("model.poisson", m.poisson, "-1 < poisson < 0.5"));
+                }
+                if !(m.restitution > 0.0 && m.restitution <= 1.0) {
+                    return Err(Error::invalid("model.restitution", m.restitution, "0 < restitution <= 1"));
+                }
+                non_negative("model.friction", m.friction, "")?;
+                if m.wall_mu_static.is_some() || m.wall_mu_dynamic.is_some() {
+                    return Err(Error::invalid(
+                        "model.wall_mu_static",
+                        m.wall_mu_static.or(m.wall_mu_dynamic).unwrap_or_default(),
+                        "only with model.kind = \"thesis\"; the LIGGGHTS law takes wall_friction",
+                    ));
+                }
+                non_negative("model.wall_friction", self.wall_friction().0, "")?;
+            }
+        }
+        let i = &self.integration;
+        if let Some(dt) = i.dt {
+            positive("integration.dt", dt, "s")?;
+        }
+        positive("integration.impact_speed", i.impact_speed, "m/s")?;
+        if let Some(s) = i.skin {
+            positive("integration.skin", s, "m")?;
+        }
+        let f = &self.fill;
+        if let Some(s) = f.spacing
+            && !(s >= 2.0 * self.max_radius() && s.is_finite())
+        {
+            return Err(Error::invalid(
+                "fill.spacing",
+                s,
+                &format!(">= the largest grain diameter, {} m", 2.0 * self.max_radius()),
+            ));
+        }
+        if let Some(gap) = f.gap {
+            non_negative("fill.gap", gap, "m")?;
+        }
+        non_negative("fill.initial_speed", f.initial_speed, "m/s")?;
+        non_negative("fill.settle_energy", f.settle_energy, "J")?;
+        non_negative("fill.settle_min_time", f.settle_min_time, "s")?;
+        if !(f.settle_max_time >= f.settle_min_time && f.settle_max_time.is_finite()) {
+            return Err(Error::invalid(
+                "fill.settle_max_time",
+                f.settle_max_time,
+                &format!(">= settle_min_time = {} s", f.settle_min_time),
+            ));
+        }
+        let d = &self.discharge;
+        non_negative("discharge.duration", d.duration, "s")?;
+        positive("discharge.reinsert_interval", d.reinsert_interval, "s")?;
+        if let Some(b) = d.reinsert_below {
+            positive("discharge.reinsert_below", b, "m")?;
+        }
+        non_negative("discharge.transient", d.transient, "s")?;
+        positive("discharge.rate_bin", d.rate_bin, "s")?;
+        let o = &self.output;
+        non_negative("output.snapshot_interval", o.snapshot_interval, "s")?;
+        non_negative("output.vtk_interval", o.vtk_interval, "s")?;
+        non_negative("output.checkpoint_interval", o.checkpoint_interval, "s")?;
+        positive("output.energy_interval", o.energy_interval, "s")?;
+        // Sizes that depend on several fields.
+        self.container().validate(self)
+    }
+}
+
+impl Scene {
+    /// The shape keys: distances for dimers and trimers, members for clumps, nothing extra for
+    /// spheres; clumps with unequal principal moments need Gear-5 (its rotation scheme, eq. 4.8-4.12).
+    fn validate_shape(&self) -> Result<(), Error> {
+        let g = &self.grains;
+        match g.shape {
+            Shape::Sphere | Shape::Dimer | Shape::Trimer if !g.members.is_empty() => {
+                return Err(Error::invalid(
+                    "grains.members",
+                    format!("{} members", g.members.len()),
+                    "only with grains.shape = \"clump\"",
+                ));
+            }
+            Shape::Sphere | Shape::Clump if g.member_distance.is_some() => {
+                return Err(Error::invalid(
+                    "grains.member_distance",
+                    g.member_distance.unwrap_or_default(),
+                    "only with grains.shape = \"dimer\" or \"trimer\"",
+                ));
+            }
+            Shape::Clump if g.members.is_empty() => {
+                return Err(Error::invalid(
+                    "grains.members",
+                    "none",
+                    "at least one [x, y, z, r] (m) for shape = \"clump\"",
+                ));
+            }
+            _ => {}
+        }
+        if let Some(d) = g.member_distance {
+            positive("grains.member_distance", d, "m")?;
+        }
+        for (k, m) in g.members.iter().enumerate() {
+            if !m.iter().all(|x| x.is_finite()) || m[3] <= 0.0 {
+                return Err(Error::invalid(
+                    &format!("grains.members[{k}]"),
+                    format!("{m:?}"),
+                    "[x, y, z, r] (m), finite, with r > 0",
+                ));
+            }
+        }
+        if g.shape != Shape::Sphere && self.integration.integrator == IntegratorKind::Verlet {
+            return Err(Error::invalid(
+                "integration.integrator",
+                "verlet",
+                "\"gear5\" or \"gear5_position\" for clumps (Verlet's rotation is for spheres)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn positive(key: &str, v: f64, unit: &str) -> Result<(), Error> {
+    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value > 0 {unit}"))) }
+}
+
+fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Error> {
+    if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value >= 0 {unit}"))) }
+}
