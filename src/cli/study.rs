@@ -7,8 +7,8 @@
 //! checkpoint (a run killed before its first) is started again; a missing folder is started. Ctrl-C
 //! writes the running case's checkpoint and stops the study.
 //!
-//! A finished, analysed case is also **kept**: its tables, plots, scene and log (not its snapshots
-//! or checkpoint, [`KEPT_FILES`], about 1.3 MB) and a `provenance.txt` (date, commit, machine) are copied to `KEEP/NAME/` (by default
+//! A finished, analysed case is also **kept**: its tables, PNG plots, scene and log (not its
+//! snapshots, checkpoint, SVGs or raw wall-force series: [`KEPT_FILES`], about 2.5 MB) and a `provenance.txt` (date, commit, machine) are copied to `KEEP/NAME/` (by default
 //! `docs/thesis/cases/`, in the repository). A kept case counts as done even where its run folder
 //! is gone, so the matrix grows across sessions and machines whose run folders do not survive.
 //! After each kept case the study rewrites its page, `docs/thesis/README.md`
@@ -55,6 +55,10 @@ pub const PROTOCOL: [&str; 6] = [
 
 /// The files of a finished run folder that a kept case holds, beside its whole `analysis/`.
 pub const KEPT_FILES: [&str; 6] = ["scene.toml", "run.log", "summary.csv", "discharge.csv", "walls.csv", "energy.csv"];
+
+/// The analysis files a kept case leaves out: the raw wall-force series (2 MB; α is kept in
+/// alpha.csv) and the SVG copies of the plots (the PNGs are kept).
+const LEFT_OUT: [&str; 2] = ["wall_force_series.csv", ".svg"];
 
 /// Where and when a case was kept, best effort (each line is left out where unknown): the UTC
 /// date, the commit of the working tree, the processor and its count of cores.
@@ -138,7 +142,7 @@ pub fn keep(dir: &Path, kept: &Path) -> Result<(), Error> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(&src)
         .map_err(|e| io_err(&src, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_file())
+        .filter(|p| p.is_file() && !LEFT_OUT.iter().any(|x| p.to_string_lossy().ends_with(x)))
         .collect();
     std::fs::write(kept.join("provenance.txt"), provenance()).map_err(|e| io_err(kept, e))?;
     // factors.csv marks a kept case: copied last.
@@ -390,12 +394,15 @@ mod tests {
         assert_eq!(status(&dir).unwrap(), Status::Done);
         std::fs::write(dir.join("scene.toml"), "name = \"case\"\n").unwrap();
         std::fs::create_dir_all(dir.join("analysis")).unwrap();
-        for f in ["factors.csv", "profiles.csv"] {
+        for f in ["factors.csv", "profiles.csv", "i_lmf.svg", "wall_force_series.csv"] {
             std::fs::write(dir.join("analysis").join(f), "x\n").unwrap();
         }
         keep(&dir, &kept).unwrap();
         for f in ["scene.toml", "analysis/factors.csv", "analysis/profiles.csv"] {
             assert!(kept.join(f).exists(), "{f} kept");
+        }
+        for f in ["analysis/i_lmf.svg", "analysis/wall_force_series.csv"] {
+            assert!(!kept.join(f).exists(), "{f} left out");
         }
         assert!(!kept.join("checkpoint.bin").exists(), "no checkpoint kept");
         std::fs::remove_dir_all(&dir).unwrap();

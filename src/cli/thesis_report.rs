@@ -327,7 +327,8 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
          `sablier analyze` and `sablier analyze --factors`; each case's folder holds its tables, plots, scene, \
          log and `provenance.txt` (date, commit, machine). Errors: jackknife over 10 time blocks of the \
          steady window, today's windows (centre r < 3 mm, wall s ∈ [0, 6 mm]). Thesis values are quoted \
-         from its text (`thesis_numbers.csv`); none is read off its figures.\n",
+         from its text (`thesis_numbers.csv`); none is read off its figures. The wall time is that of a \
+         run's last invocation (a resumed case counts its last part; its run.log has every part).\n",
         kept.display(),
         cases.len(),
         order.len()
@@ -350,10 +351,10 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
             c.provenance.lines().find(|l| l.starts_with("kept:")).map_or("", |l| l.trim_start_matches("kept: "));
         let _ = writeln!(
             md,
-            "| [{n}](cases/{n}/analysis/report.md) | {:.0} | {:.0} | {:.0e} | {:.2}-{:.2} | {} | {} | {} | {} | {} | {} | {} | {gauss} of {} | {:.0} | {kept_line} |",
+            "| [{n}](cases/{n}/analysis/report.md) | {:.0} | {:.0} | {} | {:.2}-{:.2} | {} | {} | {} | {} | {} | {} | {} | {gauss} of {} | {:.0} | {kept_line} |",
             c.d_over_r,
             c.theta_deg,
-            c.k_t,
+            if c.k_t >= 1e4 { format!("{:.0e}", c.k_t) } else { format!("{}", c.k_t) },
             c.f("t_from_s"),
             c.f("t_to_s"),
             c.pm("rate_kg_s", 3),
@@ -513,7 +514,7 @@ fn inside(ours: (f64, f64, usize), lo: f64, hi: f64, tol: f64) -> &'static str {
 fn ours(id: &str, cases: &[Case]) -> (String, String) {
     let pick = |f: &dyn Fn(&Case) -> bool| cases.iter().filter(|c| f(c)).collect::<Vec<_>>();
     let show = |r: Option<(f64, f64, usize)>| match r {
-        Some((lo, hi, n)) => format!("{lo:.3}-{hi:.3} ({n} cases)"),
+        Some((lo, hi, n)) => format!("{lo:.3}-{hi:.3} ({n} values)"),
         None => "not yet run".into(),
     };
     let verdict =
@@ -702,7 +703,7 @@ mod tests {
         assert!(md.contains("2.124 ± 0.010"), "the whole-window row (the last `today` one): {md}");
         assert!(md.contains("Not yet run:") && md.contains("`d24r_theta60_kt1e5`"), "{md}");
         assert!(md.contains("## Thesis Fig. 14b") && md.contains("## Thesis Fig. 18a"), "{md}");
-        assert!(md.contains("| n_w_range |") && md.contains("n_w 2.124-2.124 (1 cases) | agrees |"), "{md}");
+        assert!(md.contains("| n_w_range |") && md.contains("n_w 2.124-2.124 (1 values) | agrees |"), "{md}");
     }
 
     /// Rose and Tanaka's factor: 1 for a flat bottom (Θ = 0°, half-angle 90°) and for any
