@@ -7,8 +7,9 @@
 //! checkpoint (a run killed before its first) is started again; a missing folder is started. Ctrl-C
 //! writes the running case's checkpoint and stops the study.
 //!
-//! A finished, analysed case is also **kept**: its tables, PNG plots, scene and log (not its
-//! snapshots, checkpoint, SVGs or raw wall-force series: [`KEPT_FILES`], about 2.5 MB) and a `provenance.txt` (date, commit, machine) are copied to `KEEP/NAME/` (by default
+//! A finished, analysed case is also **kept**: its tables, PNG plots and scene (not its
+//! snapshots, checkpoint, SVGs or raw wall-force series: [`KEPT_FILES`], about 2.3 MB) and a
+//! `provenance.txt` (date, commit, machine, and each start, resumption and end of the run from its log) are copied to `KEEP/NAME/` (by default
 //! `docs/thesis/cases/`, in the repository). A kept case counts as done even where its run folder
 //! is gone, so the matrix grows across sessions and machines whose run folders do not survive.
 //! After each kept case the study rewrites its page, `docs/thesis/README.md`
@@ -54,7 +55,7 @@ pub const PROTOCOL: [&str; 6] = [
 ];
 
 /// The files of a finished run folder that a kept case holds, beside its whole `analysis/`.
-pub const KEPT_FILES: [&str; 6] = ["scene.toml", "run.log", "summary.csv", "discharge.csv", "walls.csv", "energy.csv"];
+pub const KEPT_FILES: [&str; 5] = ["scene.toml", "summary.csv", "discharge.csv", "walls.csv", "energy.csv"];
 
 /// The analysis files a kept case leaves out: the raw wall-force series (2 MB; α is kept in
 /// alpha.csv) and the SVG copies of the plots (the PNGs are kept).
@@ -144,7 +145,15 @@ pub fn keep(dir: &Path, kept: &Path) -> Result<(), Error> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file() && !LEFT_OUT.iter().any(|x| p.to_string_lossy().ends_with(x)))
         .collect();
-    std::fs::write(kept.join("provenance.txt"), provenance()).map_err(|e| io_err(kept, e))?;
+    // The run's history (each start, interruption, resumption and end, with its wall time) from its
+    // log, whose progress lines are not kept.
+    let history: String = std::fs::read_to_string(dir.join("run.log"))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| ["run `", "interrupted", "resumed", "done:"].iter().any(|p| l.starts_with(p)))
+        .map(|l| format!("log: {l}\n"))
+        .collect();
+    std::fs::write(kept.join("provenance.txt"), provenance() + &history).map_err(|e| io_err(kept, e))?;
     // factors.csv marks a kept case: copied last.
     files.sort_by_key(|p| p.file_name().is_some_and(|n| n == "factors.csv"));
     for f in files {
@@ -393,6 +402,8 @@ mod tests {
         checkpoint::write(&dir.join("checkpoint.bin"), &run).unwrap();
         assert_eq!(status(&dir).unwrap(), Status::Done);
         std::fs::write(dir.join("scene.toml"), "name = \"case\"\n").unwrap();
+        std::fs::write(dir.join("run.log"), "run `case`: 60 grains\nt = 0.001 s progress\ndone: 260 steps in 0.1 s\n")
+            .unwrap();
         std::fs::create_dir_all(dir.join("analysis")).unwrap();
         for f in ["factors.csv", "profiles.csv", "i_lmf.svg", "wall_force_series.csv"] {
             std::fs::write(dir.join("analysis").join(f), "x\n").unwrap();
@@ -405,6 +416,8 @@ mod tests {
             assert!(!kept.join(f).exists(), "{f} left out");
         }
         assert!(!kept.join("checkpoint.bin").exists(), "no checkpoint kept");
+        let provenance = std::fs::read_to_string(kept.join("provenance.txt")).unwrap();
+        assert!(provenance.contains("log: done: 260 steps") && !provenance.contains("progress"), "{provenance}");
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(status(&dir).unwrap(), Status::Kept);
     }

@@ -324,11 +324,11 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
          Written by `sablier study thesis` from the cases kept in `{}/` ({} of {} run). Every case runs the \
          scene of `scenes/thesis/NAME.toml` under the study's protocol (src/cli/study.rs: velocity Verlet at \
          the advised time step, 5 s of steady discharge after a 0.5 s transient) and is analysed by \
-         `sablier analyze` and `sablier analyze --factors`; each case's folder holds its tables, plots, scene, \
-         log and `provenance.txt` (date, commit, machine). Errors: jackknife over 10 time blocks of the \
+         `sablier analyze` and `sablier analyze --factors`; each case's folder holds its tables, plots, scene \
+         and `provenance.txt` (date, commit, machine, the run's starts and ends). Errors: jackknife over 10 time blocks of the \
          steady window, today's windows (centre r < 3 mm, wall s ∈ [0, 6 mm]). Thesis values are quoted \
          from its text (`thesis_numbers.csv`); none is read off its figures. The wall time is that of a \
-         run's last invocation (a resumed case counts its last part; its run.log has every part).\n",
+         run's last invocation (a resumed case counts its last part; its provenance.txt lists every part).\n",
         kept.display(),
         cases.len(),
         order.len()
