@@ -22,7 +22,8 @@ use crate::scene::Scene;
 use crate::{Error, Vec3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use window::{Entry, column, free_surface_crop, steady_snapshots, summary_value, vectors};
+pub use window::summary_value;
+use window::{Entry, column, free_surface_crop, steady_snapshots, vectors};
 
 /// Sizes of the analyses (m), the thesis' values by default.
 #[derive(Clone, Copy, Debug, PartialEq)]

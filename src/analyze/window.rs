@@ -56,7 +56,7 @@ pub(crate) fn vectors(names: &[String], cols: &[Vec<f64>], prefix: [&str; 3], pa
 
 /// Duration of the trajectory plot (s), thesis Fig. 29.
 /// A value of a run's `summary.csv` (quantity,value,unit), if present and finite.
-pub(crate) fn summary_value(dir: &Path, quantity: &str) -> Option<f64> {
+pub fn summary_value(dir: &Path, quantity: &str) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("summary.csv")).ok()?;
     let prefix = format!("{quantity},");
     text.lines().find(|l| l.starts_with(&prefix))?.split(',').nth(1)?.parse::<f64>().ok().filter(|v| v.is_finite())

@@ -129,14 +129,7 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
     } else {
         Vec::new()
     };
-    let summary = |q: &str| {
-        std::fs::read_to_string(dir.join("summary.csv"))
-            .ok()
-            .and_then(|t| {
-                t.lines().find(|l| l.starts_with(&format!("{q},"))).and_then(|l| l.split(',').nth(1)?.parse().ok())
-            })
-            .unwrap_or(f64::NAN)
-    };
+    let summary = |q: &str| sablier::analyze::summary_value(dir, q).unwrap_or(f64::NAN);
     let (theta_deg, d) = (scene.geometry.theta_deg, scene.geometry.orifice_diameter);
     let fit_range =
         (factors.get("rho_lo_m").copied().unwrap_or(f64::NAN), factors.get("rho_hi_m").copied().unwrap_or(f64::NAN));
