@@ -1,6 +1,9 @@
 //! The measurements behind `sablier bench`: threads, sizes, numerical stability and run time
 //! against error. Each returns its table; the command prints it. Timings are ratios measured in
 //! one process (variants alternated on the same state), never asserted in tests.
+//!
+//! Over 800 lines, and in the library: issue 21 (items 3 and 4) moves the benchmarks above the engine;
+//! not yet done.
 
 use crate::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
 use crate::integrate::Integrator;

@@ -11,6 +11,9 @@
 //! touch and reset when the contact opens (the reset is done by the step). And it owns the
 //! incidence lists (each grain's pair slots) and the slabs of the force evaluation, which fix the
 //! order of every grain's sum, so results do not depend on the number of threads.
+//!
+//! Over 800 lines: binning, the Verlet list, the wall candidates and the contact history are still one
+//! file; their split is issue 21, item 3, not yet done.
 
 use crate::contact::TangentialHistory;
 use crate::walls::{PreparedShape, Wall};

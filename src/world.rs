@@ -13,6 +13,9 @@
 //! after their step 5, while they are in cache.
 //!
 //! The world is generic over the contact law `L`, so the law is inlined in the contact loop.
+//!
+//! Over 800 lines: the world API, the step passes, the contact sweep and the SIMD dispatch are still
+//! one file; splitting them along the step (without changing a bit) is issue 21, item 3, not yet done.
 
 use crate::clump::Clumps;
 use crate::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3, Wide};

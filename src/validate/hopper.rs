@@ -25,6 +25,9 @@
 //! cylinder is infinite where ours starts at the rim, which the settled packing never reaches). In
 //! sablier they are analytic walls, and the orifice edge is our virtual grain of radius R/2 where
 //! LIGGGHTS has the mesh's edge. That edge and the faceting are the model differences here.
+//!
+//! Over 800 lines, and in the library: issue 21 (items 3 and 4) splits the harness and moves it above
+//! the engine; not yet done.
 
 use crate::contact::LiggghtsHertzHistory;
 use crate::measure::fit;
