@@ -5,7 +5,8 @@
 //! to use instead of the run's; prints grain-steps per second. The world alone is stepped: no
 //! removal, reinsertion or output.
 
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::contact::ThesisContact;
+use sablier::io::checkpoint;
 
 fn main() -> Result<(), sablier::Error> {
     let mut args = std::env::args().skip(1);
@@ -13,9 +14,7 @@ fn main() -> Result<(), sablier::Error> {
     let steps: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1_000);
     let threads: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
     let skin: Option<f64> = args.next().and_then(|a| a.parse().ok());
-    let AnyRun::Thesis(mut run) = checkpoint::read(std::path::Path::new(&path))? else {
-        panic!("a run of the thesis law expected");
-    };
+    let mut run = checkpoint::read::<ThesisContact>(std::path::Path::new(&path))?;
     let w = &mut run.world;
     if let Some(skin) = skin {
         w.neighbours.skin = skin;

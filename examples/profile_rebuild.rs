@@ -6,7 +6,8 @@
 //! Every rebuild after the first finds the grains sorted already: the same work (the permutation
 //! is then the identity, which costs the same gathers), the state in the caches as much as it fits.
 
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::contact::ThesisContact;
+use sablier::io::checkpoint;
 
 fn main() -> Result<(), sablier::Error> {
     let mut args = std::env::args().skip(1);
@@ -16,9 +17,7 @@ fn main() -> Result<(), sablier::Error> {
     if threads.is_empty() {
         threads = vec![1, 2];
     }
-    let AnyRun::Thesis(mut run) = checkpoint::read(std::path::Path::new(&path))? else {
-        panic!("a run of the thesis law expected");
-    };
+    let mut run = checkpoint::read::<ThesisContact>(std::path::Path::new(&path))?;
     let w = &mut run.world;
     let pools: Vec<rayon::ThreadPool> = threads
         .iter()

@@ -2,10 +2,12 @@
 # Same bits before and after an engine change: run short cases with two sablier binaries and compare
 # every output byte for byte (discharge.csv, energy.csv, walls.csv, every snapshot; summary.csv less
 # its timing rows). The checkpoints are compared too when both binaries write the same format
-# version (pass --checkpoints).
+# version (pass --checkpoints); two checkpoints whose state is the same and whose scene text differs
+# are reported as such (scripts/checkpoint-state.py).
 #   scripts/same-bits.sh OLD_BINARY NEW_BINARY [--checkpoints]
 # Cases: the small hopper with the thesis law (Gear-5 and Verlet) and the LIGGGHTS law (Gear-5 and
-# Verlet), the dimer clump hopper and the silo, each settled briefly and discharged for 0.05 s.
+# Verlet), the thesis law with the contact-point spring, the dimer clump hopper and the silo, each
+# settled briefly and discharged for 0.05 s.
 set -euo pipefail
 old=$1; new=$2; cps=${3:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,6 +18,7 @@ cases=(
   "thesis_verlet|--set model.kind=thesis --set integration.integrator=verlet"
   "liggghts_gear5|--set model.kind=liggghts --set integration.integrator=gear5"
   "liggghts_verlet|--set model.kind=liggghts --set integration.integrator=verlet"
+  "thesis_contact_point|--set model.spring=contact_point --set integration.integrator=verlet"
   "clumps|$root/scenes/dimer_hopper.toml --set grains.count=300"
   "silo|$root/scenes/silo.toml --set grains.count=1000"
 )
@@ -38,7 +41,15 @@ for c in "${cases[@]}"; do
     echo "$name: snapshots differ"; fail=1
   fi
   if [ "$cps" = --checkpoints ]; then
-    cmp -s "$work/$name-old/checkpoint.bin" "$work/$name-new/checkpoint.bin" || { echo "$name: checkpoint.bin differs"; fail=1; }
+    if ! cmp -s "$work/$name-old/checkpoint.bin" "$work/$name-new/checkpoint.bin"; then
+      # The payload holds the scene as TOML text: the state may be the same with the text changed
+      # (a key's spelling, keys of another law no longer written). Compare the rest apart.
+      if python3 "$root/scripts/checkpoint-state.py" "$work/$name-old/checkpoint.bin" "$work/$name-new/checkpoint.bin"; then
+        echo "$name: checkpoint.bin: the same state, its scene text differs"
+      else
+        echo "$name: checkpoint.bin differs"; fail=1
+      fi
+    fi
   fi
   [ $fail = 0 ] && echo "$name: same bits"
 done

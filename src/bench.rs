@@ -7,7 +7,7 @@
 
 use crate::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
 use crate::integrate::Integrator;
-use crate::scene::{Law, Scene};
+use crate::scene::{LawVisitor, Scene, SceneLaw};
 use crate::testing::{head_on, packed_box};
 use crate::{Error, Vec3, World};
 use std::time::Instant;
@@ -203,14 +203,23 @@ impl Model {
 
 /// A head-on grain-grain collision of two grains of the scene's mean radius at `speed` (m/s).
 fn collide(scene: &Scene, dt: f64, speed: f64) -> Result<crate::testing::Collision, Error> {
-    let r = scene.grains.radius;
-    let rho = scene.grains.density;
-    let integrator = scene.integrator();
-    let max = (20.0 * 1e-3 / dt) as u64 + 1000;
-    match scene.law() {
-        Law::Thesis(l) => head_on(l, r, Some(r), rho, speed, dt, integrator, max),
-        Law::Liggghts(l) => head_on::<LiggghtsHertzHistory>(l, r, Some(r), rho, speed, dt, integrator, max),
+    struct HeadOn<'a> {
+        scene: &'a Scene,
+        dt: f64,
+        speed: f64,
+        max: u64,
     }
+    impl LawVisitor for HeadOn<'_> {
+        type Output = Result<crate::testing::Collision, Error>;
+        fn visit<L: SceneLaw>(self) -> Self::Output {
+            let s = self.scene;
+            let (law, _) = s.laws::<L>()?;
+            let r = s.grains.radius;
+            head_on(law, r, Some(r), s.grains.density, self.speed, self.dt, s.integrator(), self.max)
+        }
+    }
+    let max = (20.0 * 1e-3 / dt) as u64 + 1000;
+    scene.model.visit(HeadOn { scene, dt, speed, max })
 }
 
 /// One row of the stability table.

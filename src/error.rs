@@ -77,3 +77,13 @@ impl Error {
         Error::InvalidParameter { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
     }
 }
+
+/// `Ok` if `v` is finite and `> 0`, else an [`Error::InvalidParameter`] naming `key` and `unit`.
+pub(crate) fn positive(key: &str, v: f64, unit: &str) -> Result<(), Error> {
+    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value > 0 {unit}"))) }
+}
+
+/// `Ok` if `v` is finite and `>= 0`, else an [`Error::InvalidParameter`] naming `key` and `unit`.
+pub(crate) fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Error> {
+    if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value >= 0 {unit}"))) }
+}

@@ -15,7 +15,8 @@
 //! ```
 //!
 //! - [`particles`]: structure-of-arrays state;
-//! - [`contact`]: the contact laws, pure functions ([`contact::normal`], [`contact::tangential`]);
+//! - [`contact`]: the contact laws, pure functions ([`contact::normal`], [`contact::tangential`]), a
+//!   file per law ([`contact::thesis`], [`contact::liggghts`]) listed once in [`scene::Model`];
 //! - [`walls`]: plane, cone, orifice edge, cylinder;
 //! - [`neighbour`]: cell binning, Verlet list, wall candidates, contact history;
 //! - [`integrate`]: Gear-5 and velocity Verlet;

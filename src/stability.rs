@@ -9,21 +9,14 @@
 //! parameters (A = 0.01 s, E = 1e8 Pa) the contacts are strongly over-damped (`λ ≫ ω`) and the
 //! damping term, not the stiffness, sets that limit.
 
-use crate::contact::{EffectiveModulus, LiggghtsHertzHistory, ThesisContact};
+use crate::Error;
+use crate::contact::EffectiveModulus;
 use crate::integrate::{GearCoefficients, Integrator};
-use crate::{Error, contact::HertzFrictionless};
 use nalgebra::{Matrix3, SMatrix};
 
-/// `2 sqrt(π) Γ(7/5) / Γ(9/10)`: the duration of an elastic Hertz collision in units of
-/// `δ_max / v0` (Landau & Lifshitz, *Theory of Elasticity*, §9, problem; Johnson, *Contact
-/// Mechanics*, §11.4).
-pub const HERTZ_DURATION_FACTOR: f64 = 2.943_275;
+pub use crate::contact::normal::HERTZ_DURATION_FACTOR;
 
-/// Peak overlap of an elastic Hertz collision (m), `δ_max = (15 m* v0² / (16 Y* sqrt(R*)))^{2/5}`,
-/// from energy conservation with `F = (4/3) Y* sqrt(R*) ξ^{3/2}`.
-pub fn hertz_max_overlap(y_star: EffectiveModulus, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
-    (15.0 * m_eff * impact_speed * impact_speed / (16.0 * y_star.0 * r_eff.sqrt())).powf(0.4)
-}
+pub use crate::contact::normal::hertz_max_overlap;
 
 /// Duration of an elastic Hertz collision (s), `t_c = 2.94328 δ_max / v0` (see
 /// [`HERTZ_DURATION_FACTOR`]).
@@ -199,68 +192,7 @@ impl TimeStepAdvice {
     }
 }
 
-/// A law that can linearise its normal force: stiffness `dF/dξ` (N/m), damping coefficient
-/// (N s/m) and elastic modulus at overlap `ξ`.
-pub trait Linearise {
-    /// `(dF/dξ, c)` at overlap `overlap` (m) for the contact `r_eff` (m), `m_eff` (kg).
-    fn linearise(&self, r_eff: f64, m_eff: f64, overlap: f64) -> (f64, f64);
-    /// The effective modulus that sets the elastic Hertz scales.
-    fn modulus(&self) -> EffectiveModulus;
-    /// An upper bound on the peak overlap (m) of a collision at `impact_speed` (m/s); by default
-    /// the elastic one, [`hertz_max_overlap`], which damping can only reduce.
-    fn peak_overlap(&self, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
-        hertz_max_overlap(self.modulus(), r_eff, m_eff, impact_speed)
-    }
-    /// Tangential stiffness and damping (N/m, N s/m) at that overlap, if the law has a spring.
-    fn linearise_tangential(&self, _r_eff: f64, _m_eff: f64, _overlap: f64) -> Option<(f64, f64)> {
-        None
-    }
-}
-
-impl Linearise for ThesisContact {
-    fn linearise(&self, r_eff: f64, _m: f64, overlap: f64) -> (f64, f64) {
-        // F = E sqrt(R) (ξ^{3/2} + A ξ^{1/2} ξ̇): dF/dξ = (3/2) E sqrt(R ξ), c = E A sqrt(R ξ) (eq. 4.14).
-        let root = (r_eff * overlap).sqrt();
-        (1.5 * self.e.0 * root, self.e.0 * self.damping * root)
-    }
-    fn modulus(&self) -> EffectiveModulus {
-        self.e.to_effective_modulus()
-    }
-    fn peak_overlap(&self, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
-        // The damping alone would stop the approach at m* v0 = (2/3) E sqrt(R) A ξ^{3/2} (integrate
-        // m* dv = −E sqrt(R) A sqrt(ξ) dξ); the elastic term only shortens the approach, so the peak
-        // overlap is below both this and the elastic bound. Over-damped contacts stop far earlier.
-        let damped = (1.5 * m_eff * impact_speed / (self.e.0 * r_eff.sqrt() * self.damping)).powf(2.0 / 3.0);
-        hertz_max_overlap(self.modulus(), r_eff, m_eff, impact_speed).min(damped)
-    }
-    fn linearise_tangential(&self, _r: f64, _m: f64, _o: f64) -> Option<(f64, f64)> {
-        Some((self.tangential.stiffness, self.tangential.damping))
-    }
-}
-
-impl Linearise for HertzFrictionless {
-    fn linearise(&self, r_eff: f64, _m: f64, overlap: f64) -> (f64, f64) {
-        (1.5 * self.e.0 * (r_eff * overlap).sqrt(), 0.0)
-    }
-    fn modulus(&self) -> EffectiveModulus {
-        self.e.to_effective_modulus()
-    }
-}
-
-impl Linearise for LiggghtsHertzHistory {
-    fn linearise(&self, r_eff: f64, m_eff: f64, overlap: f64) -> (f64, f64) {
-        // F = (4/3) Y* sqrt(R δ) δ + γ_n δ̇: dF/dδ = 2 Y* sqrt(R δ) = S_n; γ_n = −2 sqrt(5/6) β sqrt(S_n m*).
-        let s_n = 2.0 * self.y_star.0 * (r_eff * overlap).sqrt();
-        (s_n, -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * (s_n * m_eff).sqrt())
-    }
-    fn modulus(&self) -> EffectiveModulus {
-        self.y_star
-    }
-    fn linearise_tangential(&self, r_eff: f64, m_eff: f64, overlap: f64) -> Option<(f64, f64)> {
-        let s_t = 8.0 * self.g_star * (r_eff * overlap).sqrt();
-        Some((s_t, -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * (s_t * m_eff).sqrt()))
-    }
-}
+pub use crate::contact::Linearise;
 
 /// The time-step advice for grains of radii in `[r_min, r_max]` (m) and `density` (kg/m³) meeting
 /// each other, plane walls and (when `edge_radius` is given, m) the orifice edge at up to
@@ -287,7 +219,6 @@ pub fn advise<L: Linearise>(
     if let Some(rg) = edge_radius {
         kinds.push(("grain-edge", r_min * rg / (r_min + rg), m));
     }
-    let y = law.modulus();
     let mut contacts = Vec::new();
     let mut limiter = Limiter::Stiffness;
     let mut limit = f64::INFINITY;
@@ -306,7 +237,7 @@ pub fn advise<L: Linearise>(
             let undamped = stability_limit(integrator, omega, 0.0);
             limiter = if lim < 0.9 * undamped { Limiter::Damping } else { Limiter::Stiffness };
         }
-        let collision_time = hertz_collision_time(y, r_eff, m_eff, impact_speed);
+        let collision_time = law.collision_time(r_eff, m_eff, impact_speed);
         contacts.push(ContactScales { kind, r_eff, m_eff, overlap, collision_time, omega, lambda, limit: lim });
     }
     let collision_time = contacts.iter().map(|c| c.collision_time).fold(f64::INFINITY, f64::min);

@@ -499,10 +499,10 @@ fn skipping_orientation_of_spheres_changes_nothing() {
 
 proptest! {
     /// The pair kernels over four lanes give, lane by lane, the same bits as over one `f64` (so a
-    /// contact's result does not depend on the group it falls in), and equal the scalar law
-    /// `force` to rounding (1e-12 of the force scale: a different order of a few products), for
-    /// the thesis law (every reading of its friction switch and spring rotation) and the LIGGGHTS
-    /// law, sticking and sliding, fresh and loaded springs.
+    /// contact's result does not depend on the group it falls in), and the one-contact `force`
+    /// (walls, tests) gives those bits too (it is the same body on one lane), for the thesis law
+    /// (every reading of its friction switch, spring rotation and spring reference) and the
+    /// LIGGGHTS law, sticking and sliding, fresh and loaded springs.
     #[test]
     fn lane_kernels_match_one_lane_and_the_scalar_law(
         seeds in proptest::collection::vec((1e-9f64..1e-4, -2.0f64..2.0, vec3(1.0), vec3(2e-4), any::<bool>()), 4),
@@ -514,7 +514,8 @@ proptest! {
         fn check<L: ContactLaw>(law: L, cases: &[(ContactGeometry, TangentialHistory)]) -> Result<(), TestCaseError> {
             let mut g4 = LaneGeometry::<F4> {
                 normal: V3::zero(), overlap: F4::splat(0.0), overlap_rate: F4::splat(0.0),
-                tangential_velocity: V3::zero(), r_eff: F4::splat(0.0), m_eff: F4::splat(0.0),
+                tangential_velocity: V3::zero(), contact_point_velocity: V3::zero(), r_eff: F4::splat(0.0),
+                m_eff: F4::splat(0.0),
             };
             let mut h4 = LaneHistory::<F4>::new();
             for (k, (g, h)) in cases.iter().enumerate() {
@@ -522,6 +523,7 @@ proptest! {
                 g4.overlap.set(k, g.overlap);
                 g4.overlap_rate.set(k, g.overlap_rate);
                 g4.tangential_velocity.set(k, &g.tangential_velocity);
+                g4.contact_point_velocity.set(k, &g.contact_point_velocity);
                 g4.r_eff.set(k, g.r_eff);
                 g4.m_eff.set(k, g.m_eff);
                 h4.spring.set(k, &h.spring);
@@ -531,7 +533,8 @@ proptest! {
             for (k, (g, h)) in cases.iter().enumerate() {
                 let g1 = LaneGeometry::<f64> {
                     normal: V3::splat(&g.normal), overlap: g.overlap, overlap_rate: g.overlap_rate,
-                    tangential_velocity: V3::splat(&g.tangential_velocity), r_eff: g.r_eff, m_eff: g.m_eff,
+                    tangential_velocity: V3::splat(&g.tangential_velocity),
+                    contact_point_velocity: V3::splat(&g.contact_point_velocity), r_eff: g.r_eff, m_eff: g.m_eff,
                 };
                 let mut h1 = LaneHistory::<f64> { spring: V3::splat(&h.spring), sliding: h.sliding };
                 let (fn1, ft1) = law.force_lanes(&g1, &mut h1, 1e-6);
@@ -541,10 +544,9 @@ proptest! {
                 prop_assert_eq!(h1.sliding, h4.sliding.0[k]);
                 let mut hs = *h;
                 let f = law.force(g, &mut hs, 1e-6);
-                let scale = f.normal.abs().max(f.tangential.norm()).max(1e-30);
-                prop_assert!((f.normal - fn1).abs() <= 1e-12 * scale, "{} {}", f.normal, fn1);
-                prop_assert!((f.tangential - ft1.get(0)).norm() <= 1e-12 * scale);
-                prop_assert_eq!(hs.sliding, h1.sliding);
+                prop_assert_eq!(f.normal.to_bits(), fn1.to_bits());
+                prop_assert_eq!(f.tangential, ft1.get(0));
+                prop_assert_eq!((hs.spring, hs.sliding), (h1.spring.get(0), h1.sliding));
             }
             Ok(())
         }

@@ -3,8 +3,9 @@
 
 use rand::SeedableRng;
 use sablier::contact::ThesisContact;
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::io::checkpoint;
 use sablier::run::{Phase, Run};
+use sablier::scene::Model;
 use sablier::scene::{Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Output, Scene, reinsert};
 use sablier::{Error, Particles, Vec3};
 
@@ -68,7 +69,7 @@ fn restart_gives_identical_bits() {
     assert_eq!(first.phase, Phase::Discharging, "the checkpoint should fall in the discharge");
     let bytes = checkpoint::to_bytes(&first);
     drop(first);
-    let AnyRun::Thesis(mut resumed) = checkpoint::from_bytes(&bytes, "memory").unwrap() else { panic!("thesis") };
+    let mut resumed = checkpoint::from_bytes::<ThesisContact>(&bytes, "memory").unwrap();
     for _ in 0..n {
         resumed.step().unwrap();
     }
@@ -82,7 +83,7 @@ fn restart_gives_identical_bits() {
 fn bad_checkpoints_are_errors() {
     let run = thesis_run(small_scene());
     let bytes = checkpoint::to_bytes(&run);
-    let msg = |r: Result<AnyRun, Error>| match r {
+    let msg = |r: Result<Run<ThesisContact>, Error>| match r {
         Err(e) => e.to_string(),
         Ok(_) => panic!("a bad checkpoint was accepted"),
     };
@@ -264,14 +265,17 @@ fn bad_inputs_name_the_key() {
     s.grains.density = 0.0;
     assert!(error_of(s).contains("`grains.density`: 0 (allowed: a finite value > 0 kg/m³)"));
     let mut s = base();
-    s.model.e = -1.0;
+    if let Model::Thesis(k) = &mut s.model {
+        k.e = -1.0;
+    }
     assert!(error_of(s).contains("`model.e`"));
     let mut s = base();
-    s.model.kind = sablier::scene::ModelKind::Liggghts;
-    s.model.young = 0.0;
+    s.model = Model::Liggghts(sablier::contact::LiggghtsKeys { young: 0.0, ..Default::default() });
     assert!(error_of(s).contains("`model.young`"));
     let mut s = base();
-    s.model.mu_dynamic = 0.9;
+    if let Model::Thesis(k) = &mut s.model {
+        k.mu_dynamic = 0.9;
+    }
     assert!(error_of(s).contains("`model.mu_dynamic`: 0.9 (allowed: 0 <= mu_dynamic <= mu_static = 0.8)"));
     let mut s = base();
     s.geometry.top_radius = Some(0.1);
@@ -285,12 +289,16 @@ fn bad_inputs_name_the_key() {
     assert!(error_of(s).contains("`grains.radius`: NaN"));
     // Wall friction: its own range, and only the keys of the chosen law.
     let mut s = base();
-    s.model.wall_mu_static = Some(0.2);
+    if let Model::Thesis(k) = &mut s.model {
+        k.wall_mu_static = Some(0.2);
+    }
     assert!(
         error_of(s).contains("`model.wall_mu_dynamic`: 0.6 (allowed: 0 <= wall_mu_dynamic <= wall_mu_static = 0.2)")
     );
-    let mut s = base();
-    s.model.wall_friction = Some(0.3);
+    let e = Scene::from_toml_str("[model]\nwall_friction = 0.3\n", "s.toml").unwrap_err().to_string();
+    assert!(e.contains("unknown field `wall_friction`") && e.contains("model.kind = \"thesis\""), "{e}");
+    s = base();
+    s.model = Model::Liggghts(sablier::contact::LiggghtsKeys { wall_friction: Some(-0.3), ..Default::default() });
     assert!(error_of(s).contains("`model.wall_friction`"));
     // Clump keys: members only for shape = "clump", Verlet not for clumps.
     let mut s = base();
@@ -320,8 +328,8 @@ fn bad_inputs_name_the_key() {
 #[test]
 fn wall_friction_sets_the_wall_law_only() {
     let mut scene = small_scene();
-    scene.model.wall_mu_static = Some(0.3);
-    scene.model.wall_mu_dynamic = Some(0.2);
+    let Model::Thesis(k) = &mut scene.model else { panic!("a thesis scene") };
+    (k.wall_mu_static, k.wall_mu_dynamic) = (Some(0.3), Some(0.2));
     let run = thesis_run(scene);
     assert_eq!((run.world.wall_law.tangential.mu_static, run.world.wall_law.tangential.mu_dynamic), (0.3, 0.2));
     assert_eq!((run.world.law.tangential.mu_static, run.world.law.tangential.mu_dynamic), (0.8, 0.6));
@@ -418,9 +426,7 @@ fn older_checkpoint_formats_are_refused_by_name() {
         bytes.extend_from_slice(payload);
         bytes
     };
-    let AnyRun::Thesis(new) = checkpoint::from_bytes(&checkpoint::to_bytes(&run), "v6").unwrap() else {
-        panic!("thesis")
-    };
+    let new = checkpoint::from_bytes::<ThesisContact>(&checkpoint::to_bytes(&run), "v6").unwrap();
     assert_eq!(new.world.neighbours.reach(), run.world.neighbours.reach());
     assert_eq!(new.scene, run.scene, "the scene reads back from its text exactly");
     assert_eq!(new.world.particles.position, run.world.particles.position);
@@ -428,16 +434,26 @@ fn older_checkpoint_formats_are_refused_by_name() {
     let mut tampered = run.clone();
     tampered.world.law.tangential.stiffness = 1234.0;
     tampered.world.wall_law.tangential.mu_static = 0.01;
-    let AnyRun::Thesis(back) = checkpoint::from_bytes(&checkpoint::to_bytes(&tampered), "v6").unwrap() else {
-        panic!("thesis")
-    };
+    let back = checkpoint::from_bytes::<ThesisContact>(&checkpoint::to_bytes(&tampered), "v6").unwrap();
     assert_eq!((back.world.law, back.world.wall_law), run.scene.laws::<ThesisContact>().unwrap(), "the scene's laws");
     for (old, commit) in [(3, "e59b15b"), (4, "e59b15b"), (5, "7f881da")] {
         let bytes = header(old, &bincode::serialize(&run).unwrap());
-        let Err(e) = checkpoint::from_bytes(&bytes, "old") else { panic!("version {old} must be refused") };
+        let Err(e) = checkpoint::from_bytes::<ThesisContact>(&bytes, "old") else {
+            panic!("version {old} must be refused")
+        };
         assert!(e.to_string().contains(&format!("format version {old}")) && e.to_string().contains(commit), "{e}");
     }
     let v7 = header(7, &bincode::serialize(&run).unwrap());
-    let Err(e) = checkpoint::from_bytes(&v7, "v7") else { panic!("a version 7 file must be refused") };
+    let Err(e) = checkpoint::from_bytes::<ThesisContact>(&v7, "v7") else { panic!("a version 7 file must be refused") };
     assert!(e.to_string().contains("versions 6 to 6"), "{e}");
+}
+
+/// Outside the library's own tests the list of laws holds the thesis and the LIGGGHTS laws (the
+/// toy law of `scene::law::tests` is built for those tests only).
+#[test]
+fn the_list_of_laws_outside_the_tests() {
+    assert_eq!(Model::kinds(), ["thesis", "liggghts"]);
+    assert_eq!(Model::tags(), [0, 1]);
+    let e = Scene::from_toml_str("[model]\nkind = \"toy\"\n", "s.toml").unwrap_err().to_string();
+    assert!(e.contains("unknown model.kind `toy`, expected one of `thesis`, `liggghts`"), "{e}");
 }

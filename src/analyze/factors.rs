@@ -198,7 +198,7 @@ fn rate(dir: &Path, t_from: f64, t_to: f64) -> Result<Value, Error> {
 /// written to `dir/analysis/factors.csv` as well, and I_LMF(ρ) of each placement over the whole
 /// window to `dir/analysis/factors_profiles.csv`.
 pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> Result<Vec<Row>, Error> {
-    let scene = Scene::from_file(&dir.join("scene.toml"))?;
+    let scene = Scene::from_run_folder(dir)?;
     let c = scene.container();
     if c.kind != crate::scene::GeometryKind::Hopper {
         return Err(Error::invalid("run", dir.display(), "a hopper run (the factor table compares heights on a cone)"));

@@ -84,7 +84,7 @@ fn recent_start(chosen: &[&Entry], t_last: f64) -> f64 {
 
 /// Analyse the run in `dir`; write `dir/analysis/*.csv` and `dir/analysis/report.md`.
 pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
-    let scene = Scene::from_file(&dir.join("scene.toml"))?;
+    let scene = Scene::from_run_folder(dir)?;
     let c = scene.container();
     let r = scene.grains.radius;
     let d = scene.geometry.orifice_diameter;
@@ -593,15 +593,17 @@ pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     // 5. The report.
     let get = |q: &str| summary_value(dir, q);
     let mut rep = format!(
-        "# Analysis of the run `{}`\n\nScene `{}`: {} grains, Θ = {}°, D = {:.1} R, k_t = {} N/m ({:?} law). Steady window \
+        "# Analysis of the run `{}`\n\nScene `{}`: {} grains, Θ = {}°, D = {:.1} R, {}. Steady window \
          {:.3}-{:.3} s: {} snapshots every {} s. Free surface cropped at z = {:.4} m (ρ = {:.4} m at the wall). {}\n\n",
         dir.file_name().map_or_else(|| dir.display().to_string(), |n| n.to_string_lossy().into_owned()),
         scene.name,
         scene.grains.count,
         scene.geometry.theta_deg,
         d / r,
-        scene.model.k_t,
-        scene.model.kind,
+        match &scene.model {
+            crate::scene::Model::Thesis(k) => format!("k_t = {} N/m (thesis law)", k.k_t),
+            other => format!("{} law", other.kind()),
+        },
         chosen[0].time,
         chosen[chosen.len() - 1].time,
         chosen.len(),

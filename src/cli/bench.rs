@@ -3,9 +3,9 @@
 
 use sablier::Error;
 use sablier::contact::{ContactLaw, ThesisContact};
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::io::checkpoint::{self, RunVisitor};
 use sablier::run::Run;
-use sablier::scene::Scene;
+use sablier::scene::{Scene, SceneLaw};
 use std::path::Path;
 use std::time::Instant;
 
@@ -85,14 +85,21 @@ pub(crate) fn bench_threads(
     let rows = match checkpoint {
         None => sablier::bench::threads(grains, steps, rounds, max)?,
         Some(path) => {
-            let (rows, about) = match checkpoint::read(path)? {
-                AnyRun::Thesis(run) => {
-                    (sablier::bench::threads_on(&run.world, steps, rounds, max)?, describe(&run.world))
+            struct Threads {
+                steps: u64,
+                rounds: usize,
+                max: usize,
+            }
+            impl RunVisitor for Threads {
+                type Output = Result<(Vec<sablier::bench::ThreadsRow>, String), Error>;
+                fn visit<L: SceneLaw>(self, run: Run<L>) -> Self::Output {
+                    Ok((
+                        sablier::bench::threads_on(&run.world, self.steps, self.rounds, self.max)?,
+                        describe(&run.world),
+                    ))
                 }
-                AnyRun::Liggghts(run) => {
-                    (sablier::bench::threads_on(&run.world, steps, rounds, max)?, describe(&run.world))
-                }
-            };
+            }
+            let (rows, about) = checkpoint::visit(path, Threads { steps, rounds, max })??;
             println!("({about})");
             rows
         }

@@ -3,11 +3,10 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use sablier::Error;
-use sablier::contact::{LiggghtsHertzHistory, ThesisContact};
 use sablier::io::RunWriter;
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::io::checkpoint::{self, RunVisitor};
 use sablier::run::{Phase, Run};
-use sablier::scene::{Law, SceneLaw};
+use sablier::scene::{LawVisitor, SceneLaw};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -52,32 +51,40 @@ pub(crate) fn new_run(
     if !quiet {
         println!("{advice}");
     }
-    match scene.law() {
-        Law::Thesis(_) => {
-            let run = Run::<ThesisContact>::new(scene, dt)?;
-            let writer = RunWriter::create(&dir, &run, false)?;
-            drive(run, writer, quiet, &mut log)
-        }
-        Law::Liggghts(_) => {
-            let run = Run::<LiggghtsHertzHistory>::new(scene, dt)?;
-            let writer = RunWriter::create(&dir, &run, false)?;
-            drive(run, writer, quiet, &mut log)
+    struct New<'a> {
+        scene: sablier::scene::Scene,
+        dt: f64,
+        dir: &'a Path,
+        quiet: bool,
+        log: &'a mut String,
+    }
+    impl LawVisitor for New<'_> {
+        type Output = Result<i32, Error>;
+        fn visit<L: SceneLaw>(self) -> Self::Output {
+            let run = Run::<L>::new(self.scene, self.dt)?;
+            let writer = RunWriter::create(self.dir, &run, false)?;
+            drive(run, writer, self.quiet, self.log)
         }
     }
+    let model = scene.model.clone();
+    model.visit(New { scene, dt, dir: &dir, quiet, log: &mut log })
 }
 
 pub(crate) fn resume_run(dir: &Path, quiet: bool) -> Result<i32, Error> {
-    let mut log = format!("resumed from {}\n", dir.join("checkpoint.bin").display());
-    match checkpoint::read(&dir.join("checkpoint.bin"))? {
-        AnyRun::Thesis(run) => {
-            let writer = RunWriter::create(dir, &run, true)?;
-            drive(*run, writer, quiet, &mut log)
-        }
-        AnyRun::Liggghts(run) => {
-            let writer = RunWriter::create(dir, &run, true)?;
-            drive(*run, writer, quiet, &mut log)
+    struct Resume<'a> {
+        dir: &'a Path,
+        quiet: bool,
+        log: String,
+    }
+    impl RunVisitor for Resume<'_> {
+        type Output = Result<i32, Error>;
+        fn visit<L: SceneLaw>(mut self, run: Run<L>) -> Self::Output {
+            let writer = RunWriter::create(self.dir, &run, true)?;
+            drive(run, writer, self.quiet, &mut self.log)
         }
     }
+    let log = format!("resumed from {}\n", dir.join("checkpoint.bin").display());
+    checkpoint::visit(&dir.join("checkpoint.bin"), Resume { dir, quiet, log })?
 }
 
 fn append_log(dir: &Path, text: &str) {
@@ -96,13 +103,13 @@ fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: 
     let dir = writer.dir.clone();
     let s = &run.scene;
     let head = format!(
-        "run `{}`: {} grains, {:?} Θ = {}°, D = {:.1} R, {:?} law; dt = {:.3e} s; outputs in {}\n",
+        "run `{}`: {} grains, {:?} Θ = {}°, D = {:.1} R, {} law; dt = {:.3e} s; outputs in {}\n",
         s.name,
         run.world.particles.len(),
         run.container.kind,
         s.geometry.theta_deg,
         s.geometry.orifice_diameter / s.grains.radius,
-        s.model.kind,
+        s.model.kind(),
         run.world.dt,
         dir.display()
     );

@@ -22,7 +22,9 @@
 //! §5.1), and snapshots reduced to what the analyses read (no spins, none while settling).
 
 use sablier::Error;
-use sablier::io::checkpoint::{self, AnyRun};
+use sablier::io::checkpoint::{self, RunVisitor};
+use sablier::run::Run;
+use sablier::scene::SceneLaw;
 use std::path::{Path, PathBuf};
 
 /// The cases in the order they are run: the orifice series at Θ = 60° (Fig. 14, 18b), the angle
@@ -121,10 +123,14 @@ pub fn status(dir: &Path, kept: &Path) -> Result<Status, Error> {
     if !cp.exists() {
         return Ok(Status::Restart);
     }
-    let (finished, time) = match checkpoint::read(&cp)? {
-        AnyRun::Thesis(r) => (r.finished(), r.world.time),
-        AnyRun::Liggghts(r) => (r.finished(), r.world.time),
-    };
+    struct Progress;
+    impl RunVisitor for Progress {
+        type Output = (bool, f64);
+        fn visit<L: SceneLaw>(self, run: Run<L>) -> (bool, f64) {
+            (run.finished(), run.world.time)
+        }
+    }
+    let (finished, time) = checkpoint::visit(&cp, Progress)?;
     Ok(if finished { Status::Done } else { Status::Resume(time) })
 }
 

@@ -96,7 +96,7 @@ fn num(row: &HashMap<String, String>, key: &str) -> f64 {
 
 /// Read the kept case in `dir`.
 pub fn read_case(dir: &Path) -> Result<Case, Error> {
-    let scene = Scene::from_file(&dir.join("scene.toml"))?;
+    let scene = Scene::from_run_folder(dir)?;
     let a = dir.join("analysis");
     let factors = rows(&a.join("factors.csv"))?;
     // The last `today` row is the whole steady window (the first, the 2 s span).
@@ -139,7 +139,10 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
         fit_range,
         d_over_r: d / scene.grains.radius,
         theta_deg,
-        k_t: scene.model.k_t,
+        k_t: match &scene.model {
+            sablier::scene::Model::Thesis(k) => k.k_t,
+            _ => f64::NAN,
+        },
         radius: scene.grains.radius,
         density: scene.grains.density,
         factors,

@@ -617,6 +617,9 @@ pub struct LaneGeometry<T> {
     pub overlap_rate: T,
     /// Tangential relative velocity at the contact point (m/s).
     pub tangential_velocity: V3<T>,
+    /// The rate of the spring of thesis Fig. 9 (m/s), [`super::ContactGeometry::contact_point_velocity`];
+    /// any value where the law does not read it ([`super::ContactLaw::reads_contact_point_velocity`]).
+    pub contact_point_velocity: V3<T>,
     /// Effective radius (m).
     pub r_eff: T,
     /// Effective mass (kg).

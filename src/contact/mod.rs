@@ -2,14 +2,23 @@
 //!
 //! A contact law is a small `Copy` value that implements [`ContactLaw`]; the step is generic over
 //! it, so the law is chosen once when a world is built and inlined in the hot loop (no dynamic
-//! dispatch per contact). Pair contacts, wall contacts and the analytic tests all call the same
-//! [`ContactLaw::force`].
+//! dispatch per contact). Each law is one body written over lanes ([`ContactLaw::force_lanes`]):
+//! the pair sweep runs it four contacts at a time, the wall contacts and the analytic tests one at
+//! a time through [`ContactLaw::force`], the same body on one `f64` lane, so every contact runs the
+//! same operations. One file per law: [`thesis`], [`liggghts`].
 //!
 //! This module owns the force arithmetic only. It never sees the particle arrays: the caller
 //! builds a [`ContactGeometry`] for the contact and applies the returned [`ContactForce`].
 
+pub mod liggghts;
 pub mod normal;
 pub mod tangential;
+pub mod thesis;
+#[cfg(test)]
+pub(crate) mod toy;
+
+pub use liggghts::{LiggghtsHertzHistory, LiggghtsKeys};
+pub use thesis::{ThesisContact, ThesisKeys};
 
 pub use normal::{EffectiveModulus, HertzCoefficient};
 pub use tangential::{CundallStrackLuding, SlipRule, SpringReference, SpringRotation, TangentialHistory};
@@ -77,42 +86,48 @@ impl ContactForce {
     }
 }
 
-/// A complete contact law: normal and tangential parts.
+/// A complete contact law: normal and tangential parts, written once over lanes
+/// ([`ContactLaw::force_lanes`]); the one-contact form [`ContactLaw::force`] is that body at one
+/// `f64` lane, so the walls, the tests and the pair sweep run the same operations.
 pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::de::DeserializeOwned + 'static {
     /// Whether the law keeps a tangential spring; a law without one never touches the history
     /// store, so frictionless contacts carry no history.
     const HAS_HISTORY: bool;
-    /// The force of one contact. `history` is the contact's tangential history (unused when
-    /// `HAS_HISTORY` is false); `dt` the time step (s).
-    fn force(&self, g: &ContactGeometry, history: &mut TangentialHistory, dt: f64) -> ContactForce;
 
-    /// The force of contacts in lanes ([`lanes`]): normal force magnitude (N) and tangential force
-    /// on `i` (N) per lane, history updated in place. Lanes not in contact may carry any geometry
-    /// (the caller discards their result and history); nothing may panic on it. The default runs
-    /// [`Self::force`] lane by lane; the laws of the hot loop override it with a branch-free kernel
-    /// whose every lane performs the same operations for any number of lanes (so the bits do not
-    /// depend on how contacts are grouped), equal to [`Self::force`] to rounding (tested).
+    /// The law's one body: the force of contacts in lanes ([`lanes`]), normal force magnitude (N)
+    /// and tangential force on `i` (N) per lane, history updated in place. Lanes not in contact
+    /// may carry any geometry (the caller discards their result and history); nothing may panic
+    /// on it. Branch-free over the lanes, every lane performing the same operations for any number
+    /// of lanes, so the bits do not depend on how contacts are grouped (tested).
+    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>);
+
+    /// The force of one contact: [`Self::force_lanes`] on one `f64` lane while the bodies overlap
+    /// (`ξ > 0`); apart, no force and a fresh history. `history` is the contact's tangential
+    /// history (untouched when `HAS_HISTORY` is false); `dt` the time step (s).
     #[inline(always)]
-    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
-        let mut fn_ = T::splat(0.0);
-        let mut ft = V3::<T>::zero();
-        for k in 0..T::LANES {
-            let one = ContactGeometry::pair(
-                g.normal.get(k),
-                g.overlap.get(k),
-                g.overlap_rate.get(k),
-                g.tangential_velocity.get(k),
-                g.r_eff.get(k),
-                g.m_eff.get(k),
-            );
-            let mut hist = TangentialHistory::new(h.spring.get(k), T::mask_get(h.sliding, k));
-            let f = if one.overlap > 0.0 { self.force(&one, &mut hist, dt) } else { ContactForce::default() };
-            fn_.set(k, f.normal);
-            ft.set(k, &f.tangential);
-            h.spring.set(k, &hist.spring);
-            T::mask_set(&mut h.sliding, k, hist.sliding);
+    fn force(&self, g: &ContactGeometry, history: &mut TangentialHistory, dt: f64) -> ContactForce {
+        // NaN counts as apart too.
+        if g.overlap.is_nan() || g.overlap <= 0.0 {
+            if Self::HAS_HISTORY {
+                *history = TangentialHistory::NEW;
+            }
+            return ContactForce::default();
         }
-        (fn_, ft)
+        let one = LaneGeometry::<f64> {
+            normal: V3::splat(&g.normal),
+            overlap: g.overlap,
+            overlap_rate: g.overlap_rate,
+            tangential_velocity: V3::splat(&g.tangential_velocity),
+            contact_point_velocity: V3::splat(&g.contact_point_velocity),
+            r_eff: g.r_eff,
+            m_eff: g.m_eff,
+        };
+        let mut h = tangential::one_lane(history);
+        let (normal, tangential) = self.force_lanes(&one, &mut h, dt);
+        if Self::HAS_HISTORY {
+            tangential::store_lane(&h, history);
+        }
+        ContactForce { normal, tangential: tangential.get(0) }
     }
 
     /// Whether the law reads [`ContactGeometry::contact_point_velocity`]; the wall contacts compute
@@ -140,189 +155,58 @@ pub struct HertzFrictionless {
 
 impl ContactLaw for HertzFrictionless {
     const HAS_HISTORY: bool = false;
-    #[inline]
-    fn force(&self, g: &ContactGeometry, _h: &mut TangentialHistory, _dt: f64) -> ContactForce {
-        ContactForce { normal: normal::hertz_elastic(self.e, g.r_eff, g.overlap), tangential: Vec3::zeros() }
-    }
-}
-
-/// The thesis contact model (chapter 4): Kuwabara-Kono viscoelastic Hertz clipped at zero
-/// (eq. 4.14-4.15) and the Cundall-Strack spring with static/dynamic friction after Luding
-/// (eq. 4.16-4.18).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ThesisContact {
-    /// The thesis' elastic coefficient `E` (Pa), eq. 4.13; thesis value 1e8 Pa.
-    pub e: HertzCoefficient,
-    /// Normal damping constant `A` (s), eq. 4.14 (no factor 3/2); thesis value 0.01 s.
-    pub damping: f64,
-    /// Tangential spring and friction.
-    pub tangential: CundallStrackLuding,
-}
-
-impl ThesisContact {
-    /// The thesis parameters of section 4.3: E = 1e8 Pa, A = 0.01 s, μs = 0.8, μd = 0.6,
-    /// k_t = 100 N/m, γ_t = 0.1 kg/s.
-    pub const THESIS: Self = Self {
-        e: HertzCoefficient(1.0e8),
-        damping: 0.01,
-        tangential: CundallStrackLuding {
-            mu_static: 0.8,
-            mu_dynamic: 0.6,
-            stiffness: 100.0,
-            damping: 0.1,
-            slip: SlipRule::Hysteresis,
-            rotation: SpringRotation::KeepLength,
-            reference: SpringReference::Relative,
-        },
-    };
-}
-
-/// The thesis' parameters ([`ThesisContact::THESIS`]).
-impl Default for ThesisContact {
-    fn default() -> Self {
-        Self::THESIS
-    }
-}
-
-impl ContactLaw for ThesisContact {
-    const HAS_HISTORY: bool = true;
+    /// [`normal::hertz_elastic_lanes`], no tangential force.
     #[inline(always)]
-    fn force(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
-        let fn_ = normal::kuwabara_kono(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
-        let rate = match self.tangential.reference {
-            SpringReference::Relative => &g.tangential_velocity,
-            SpringReference::ContactPoint => &g.contact_point_velocity,
-        };
-        let ft =
-            tangential::cundall_strack_luding(&self.tangential, &g.normal, &g.tangential_velocity, rate, fn_, dt, h);
-        ContactForce { normal: fn_, tangential: ft }
-    }
-
-    /// [`normal::kuwabara_kono`] and [`tangential::cundall_strack_luding`] without branches.
-    #[inline(always)]
-    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
-        let fn_ = normal::kuwabara_kono_lanes(self.e, self.damping, g.r_eff, g.overlap, g.overlap_rate);
-        // Lanes hold pairs only: the contact-point rate of a pair is v_t/2 (ContactGeometry::pair).
-        let vt = &g.tangential_velocity;
-        let rate = match self.tangential.reference {
-            SpringReference::Relative => *vt,
-            SpringReference::ContactPoint => vt.scale(T::splat(0.5)),
-        };
-        let ft = tangential::cundall_strack_luding_lanes(&self.tangential, &g.normal, vt, &rate, fn_, dt, h);
-        (fn_, ft)
-    }
-
-    #[inline]
-    fn reads_contact_point_velocity(&self) -> bool {
-        self.tangential.reference == SpringReference::ContactPoint
-    }
-
-    fn with_friction(mut self, mu_static: f64, mu_dynamic: f64) -> Self {
-        self.tangential.mu_static = mu_static;
-        self.tangential.mu_dynamic = mu_dynamic;
-        self
+    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, _h: &mut LaneHistory<T>, _dt: f64) -> (T, V3<T>) {
+        (normal::hertz_elastic_lanes(self.e, g.r_eff, g.overlap), V3::zero())
     }
 }
 
-/// The LIGGGHTS 3.8 `pair_style gran model hertz tangential history` law (its documentation):
-/// see [`normal::liggghts_hertz`] and [`tangential::liggghts_history`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LiggghtsHertzHistory {
-    /// Effective Young's modulus `Y*` (Pa).
-    pub y_star: EffectiveModulus,
-    /// Effective shear modulus `G*` (Pa), `1/G* = 2(2−ν_i)(1+ν_i)/Y_i + 2(2−ν_j)(1+ν_j)/Y_j`.
-    pub g_star: f64,
-    /// Damping parameter `β = ln e / sqrt(ln² e + π²)` (dimensionless, ≤ 0).
-    pub beta: f64,
-    /// Coulomb friction coefficient `μ` (dimensionless).
-    pub mu: f64,
-    /// Clip the normal force at zero (LIGGGHTS `limitForce on`); LIGGGHTS' default is off.
-    pub limit_force: bool,
-}
-
-impl LiggghtsHertzHistory {
-    /// The law for two grains of one material: Young's modulus `young` (Pa), Poisson ratio `nu`,
-    /// restitution `restitution` in (0, 1], friction `mu`.
-    pub fn from_material(young: f64, nu: f64, restitution: f64, mu: f64) -> Self {
-        let y_star = EffectiveModulus::of_pair(young, nu, young, nu);
-        let g_inv = 2.0 * 2.0 * (2.0 - nu) * (1.0 + nu) / young;
-        Self { y_star, g_star: 1.0 / g_inv, beta: normal::liggghts_beta(restitution), mu, limit_force: false }
+/// A law that can linearise its normal force: stiffness `dF/dξ` (N/m), damping coefficient
+/// (N s/m) and elastic modulus at overlap `ξ`. The time-step advice ([`crate::stability`]) reads it.
+pub trait Linearise {
+    /// `(dF/dξ, c)` at overlap `overlap` (m) for the contact `r_eff` (m), `m_eff` (kg).
+    fn linearise(&self, r_eff: f64, m_eff: f64, overlap: f64) -> (f64, f64);
+    /// The effective modulus that sets the elastic Hertz scales.
+    fn modulus(&self) -> EffectiveModulus;
+    /// An upper bound on the peak overlap (m) of a collision at `impact_speed` (m/s); by default
+    /// the elastic one, [`normal::hertz_max_overlap`], which damping can only reduce.
+    fn peak_overlap(&self, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
+        normal::hertz_max_overlap(self.modulus(), r_eff, m_eff, impact_speed)
+    }
+    /// Duration (s) of an elastic collision at `impact_speed` (m/s); by default the Hertz one,
+    /// [`crate::stability::hertz_collision_time`].
+    fn collision_time(&self, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
+        normal::HERTZ_DURATION_FACTOR * normal::hertz_max_overlap(self.modulus(), r_eff, m_eff, impact_speed)
+            / impact_speed
+    }
+    /// Tangential stiffness and damping (N/m, N s/m) at that overlap, if the law has a spring.
+    fn linearise_tangential(&self, _r_eff: f64, _m_eff: f64, _overlap: f64) -> Option<(f64, f64)> {
+        None
     }
 }
 
-/// The scene defaults of `model.kind = "liggghts"`: Y = 1.485e8 Pa, ν = 0.1, e = 0.5, μ = 0.6.
-impl Default for LiggghtsHertzHistory {
-    fn default() -> Self {
-        Self::from_material(1.485e8, 0.1, 0.5, 0.6)
+impl Linearise for HertzFrictionless {
+    fn linearise(&self, r_eff: f64, _m: f64, overlap: f64) -> (f64, f64) {
+        (1.5 * self.e.0 * (r_eff * overlap).sqrt(), 0.0)
+    }
+    fn modulus(&self) -> EffectiveModulus {
+        self.e.to_effective_modulus()
     }
 }
 
-impl ContactLaw for LiggghtsHertzHistory {
-    const HAS_HISTORY: bool = true;
-    /// [`normal::liggghts_hertz`] and [`tangential::liggghts_history`] with their square roots
-    /// shared: `√(R*δ)` once for `k_n`, `s_n` and `k_t`, and `√(√(R*δ) m*)` once for both dampings
-    /// (`γ = −2√(5/6) β √(s m*)` with `s_n = 2Y*√(R*δ)`, `k_t = 8G*√(R*δ)`). Equal to the plain
-    /// composition to rounding (tested).
-    #[inline(always)]
-    fn force(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
-        if g.overlap <= 0.0 {
-            return self.force_reference(g, h, dt);
-        }
-        let root = (g.r_eff * g.overlap).sqrt();
-        let q = (root * g.m_eff).sqrt();
-        let damping = -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * q;
-        let k_n = 4.0 / 3.0 * self.y_star.0 * root;
-        let gamma_n = damping * (2.0 * self.y_star.0).sqrt();
-        let f = k_n * g.overlap + gamma_n * g.overlap_rate;
-        let fn_ = if self.limit_force { f.max(0.0) } else { f };
-        let s_t = 8.0 * self.g_star * root;
-        let gamma_t = damping * (8.0 * self.g_star).sqrt();
-        let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
-        ContactForce { normal: fn_, tangential: ft }
-    }
-
-    /// [`Self::force`] without branches: the same shared square roots, then
-    /// [`tangential::liggghts_history_lanes`].
-    #[inline(always)]
-    fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
-        let root = (g.r_eff * g.overlap).sqrt();
-        let q = (root * g.m_eff).sqrt();
-        let damping = T::splat(-2.0 * (5.0f64 / 6.0).sqrt() * self.beta) * q;
-        let k_n = T::splat(4.0 / 3.0 * self.y_star.0) * root;
-        let gamma_n = damping * T::splat((2.0 * self.y_star.0).sqrt());
-        let f = k_n * g.overlap + gamma_n * g.overlap_rate;
-        let fn_ = if self.limit_force { f.max(T::splat(0.0)) } else { f };
-        let s_t = T::splat(8.0 * self.g_star) * root;
-        let gamma_t = damping * T::splat((8.0 * self.g_star).sqrt());
-        let ft =
-            tangential::liggghts_history_lanes(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
-        (fn_, ft)
-    }
-
-    fn with_friction(mut self, mu_static: f64, _mu_dynamic: f64) -> Self {
-        self.mu = mu_static;
-        self
-    }
-}
-
-impl LiggghtsHertzHistory {
-    /// The law as the plain composition of [`normal::liggghts_hertz`] and
-    /// [`tangential::liggghts_history`]: the reference for [`ContactLaw::force`].
-    pub fn force_reference(&self, g: &ContactGeometry, h: &mut TangentialHistory, dt: f64) -> ContactForce {
-        let fn_ = normal::liggghts_hertz(
-            self.y_star,
-            self.beta,
-            g.r_eff,
-            g.m_eff,
-            g.overlap,
-            g.overlap_rate,
-            self.limit_force,
-        );
-        let s_t = 8.0 * self.g_star * (g.r_eff * g.overlap).sqrt();
-        let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * (s_t * g.m_eff).sqrt();
-        let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
-        ContactForce { normal: fn_, tangential: ft }
-    }
+/// The keys a scene's `[model]` table holds for one law (`deny_unknown_fields`: a key of another
+/// law is an error naming this law's keys), with their defaults and allowed ranges. The list of
+/// laws ([`crate::scene::Model`]) pairs each law with its keys.
+pub trait LawKeys:
+    Clone + std::fmt::Debug + PartialEq + Default + Serialize + serde::de::DeserializeOwned + 'static
+{
+    /// The law these keys give.
+    type Law: ContactLaw + Linearise + Default;
+    /// The grain-grain and the grain-wall law.
+    fn laws(&self) -> (Self::Law, Self::Law);
+    /// Every key against its allowed range, named `model.KEY` in the error.
+    fn validate(&self) -> Result<(), crate::Error>;
 }
 
 /// The relative kinematics of a contact between `i` and `j` at distance `distance` (m) along the

@@ -60,7 +60,14 @@ pub fn hertz_elastic(e: HertzCoefficient, r_eff: f64, overlap: f64) -> f64 {
     if overlap <= 0.0 {
         return 0.0;
     }
-    e.0 * (r_eff * overlap).sqrt() * overlap
+    hertz_elastic_lanes(e, r_eff, overlap)
+}
+
+/// [`hertz_elastic`] over lanes, the one body of eq. 4.13 (lanes apart carry garbage that the
+/// caller discards).
+#[inline(always)]
+pub fn hertz_elastic_lanes<T: crate::contact::lanes::Lane>(e: HertzCoefficient, r_eff: T, overlap: T) -> T {
+    T::splat(e.0) * (r_eff * overlap).sqrt() * overlap
 }
 
 /// Viscoelastic Hertz force of Kuwabara & Kono (1987) and Brilliantov et al. (PRE 53, 5382, 1996),
@@ -77,14 +84,12 @@ pub fn kuwabara_kono(e: HertzCoefficient, damping: f64, r_eff: f64, overlap: f64
     if overlap <= 0.0 {
         return 0.0;
     }
-    let root = (r_eff * overlap).sqrt();
-    let f = e.0 * root * (overlap + damping * overlap_rate);
-    f.max(0.0)
+    kuwabara_kono_lanes(e, damping, r_eff, overlap, overlap_rate)
 }
 
-/// [`kuwabara_kono`] over lanes, without the branch: for a lane with `overlap > 0` the same
-/// operations (`E √(R ξ)`, times `ξ + A ξ̇`, clipped at zero), so the same bits; other lanes carry
-/// garbage that the caller discards.
+/// [`kuwabara_kono`] over lanes, the one body of eq. 4.14-4.15 (`E √(R ξ)`, times `ξ + A ξ̇`,
+/// clipped at zero), without the branch on the overlap: lanes apart carry garbage that the caller
+/// discards.
 #[inline(always)]
 pub fn kuwabara_kono_lanes<T: crate::contact::lanes::Lane>(
     e: HertzCoefficient,
@@ -135,4 +140,15 @@ pub fn liggghts_hertz(
     let gamma_n = -2.0 * (5.0f64 / 6.0).sqrt() * beta * (s_n * m_eff).sqrt();
     let f = k_n * overlap + gamma_n * overlap_rate;
     if limit_force { f.max(0.0) } else { f }
+}
+
+/// `2 sqrt(π) Γ(7/5) / Γ(9/10)`: the duration of an elastic Hertz collision in units of
+/// `δ_max / v0` (Landau & Lifshitz, *Theory of Elasticity*, §9, problem; Johnson, *Contact
+/// Mechanics*, §11.4).
+pub const HERTZ_DURATION_FACTOR: f64 = 2.943_275;
+
+/// Peak overlap of an elastic Hertz collision (m), `δ_max = (15 m* v0² / (16 Y* sqrt(R*)))^{2/5}`,
+/// from energy conservation with `F = (4/3) Y* sqrt(R*) ξ^{3/2}`.
+pub fn hertz_max_overlap(y_star: EffectiveModulus, r_eff: f64, m_eff: f64, impact_speed: f64) -> f64 {
+    (15.0 * m_eff * impact_speed * impact_speed / (16.0 * y_star.0 * r_eff.sqrt())).powf(0.4)
 }

@@ -157,17 +157,20 @@ pub enum SpringReference {
 /// (the rotation of the spring with the contact, Luding 2008, sect. 2.2).
 #[inline]
 pub fn rotate_into_plane(spring: Vec3, normal: &Vec3) -> Vec3 {
-    let len2 = spring.norm_squared();
-    if len2 == 0.0 {
-        return spring;
-    }
-    let projected = spring - normal * normal.dot(&spring);
-    let plen2 = projected.norm_squared();
-    if plen2 == 0.0 {
-        // The spring was along the new normal: nothing of it lies in the tangent plane.
-        return Vec3::zeros();
-    }
-    projected * (len2 / plen2).sqrt()
+    rotate_into_plane_lanes(V3::<f64>::splat(&spring), &V3::splat(normal)).get(0)
+}
+
+/// A contact's history as one `f64` lane.
+#[inline(always)]
+pub fn one_lane(h: &TangentialHistory) -> LaneHistory<f64> {
+    LaneHistory { spring: V3::splat(&h.spring), sliding: h.sliding }
+}
+
+/// Store one `f64` lane of history back into a contact's history.
+#[inline(always)]
+pub fn store_lane(lane: &LaneHistory<f64>, h: &mut TangentialHistory) {
+    h.spring = lane.spring.get(0);
+    h.sliding = lane.sliding;
 }
 
 /// Cundall-Strack tangential force after Luding with static and dynamic friction (N), thesis
@@ -200,29 +203,11 @@ pub fn cundall_strack_luding(
     dt: f64,
     history: &mut TangentialHistory,
 ) -> Vec3 {
-    let rotated = match p.rotation {
-        SpringRotation::KeepLength => rotate_into_plane(history.spring, normal),
-        SpringRotation::Project => history.spring - normal * normal.dot(&history.spring),
-    };
-    let spring = rotated + spring_rate * dt;
-    let trial = -spring * p.stiffness - tangential_velocity * p.damping;
-    let trial_mag = trial.norm();
-    let mu = if history.sliding && p.slip == SlipRule::Hysteresis { p.mu_dynamic } else { p.mu_static };
-    let fn_pos = normal_force.max(0.0);
-    if trial_mag <= mu * fn_pos {
-        history.spring = spring;
-        history.sliding = false;
-        trial
-    } else {
-        let force = if trial_mag > 0.0 { trial * (p.mu_dynamic * fn_pos / trial_mag) } else { Vec3::zeros() };
-        let held = match p.slip {
-            SlipRule::CapAtStatic if trial_mag > 0.0 => trial * (p.mu_static * fn_pos / trial_mag),
-            _ => force,
-        };
-        history.spring = -(held + tangential_velocity * p.damping) / p.stiffness;
-        history.sliding = true;
-        force
-    }
+    let mut h = one_lane(history);
+    let (n, vt, rate) = (V3::splat(normal), V3::splat(tangential_velocity), V3::splat(spring_rate));
+    let force = cundall_strack_luding_lanes(p, &n, &vt, &rate, normal_force, dt, &mut h);
+    store_lane(&h, history);
+    force.get(0)
 }
 
 /// The LIGGGHTS 3.8 `tangential history` force (N), from its documentation of `pair gran`:
@@ -247,24 +232,11 @@ pub fn liggghts_history(
     dt: f64,
     history: &mut TangentialHistory,
 ) -> Vec3 {
-    let mut spring = history.spring + tangential_velocity * dt;
-    spring -= normal * normal.dot(&spring);
-    let spring_force = stiffness * spring.norm();
-    let limit = mu * normal_force.abs();
-    let force = if spring_force > limit {
-        if spring_force > 0.0 {
-            let ratio = limit / spring_force;
-            spring *= ratio;
-            -spring * stiffness
-        } else {
-            Vec3::zeros()
-        }
-    } else {
-        -spring * stiffness - tangential_velocity * damping
-    };
-    history.spring = spring;
-    history.sliding = spring_force > limit;
-    force
+    let mut h = one_lane(history);
+    let (n, vt) = (V3::splat(normal), V3::splat(tangential_velocity));
+    let force = liggghts_history_lanes(stiffness, damping, mu, &n, &vt, normal_force, dt, &mut h);
+    store_lane(&h, history);
+    force.get(0)
 }
 
 /// [`rotate_into_plane`] over lanes, both special cases selected instead of branched to.
@@ -279,10 +251,9 @@ pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> 
     V3::select(len2.eq(zero), &spring, &rotated)
 }
 
-/// [`cundall_strack_luding`] over lanes, without branches on the lanes: both regimes computed,
-/// each lane's chosen as the scalar law would (the same operations, so the same bits for a lane
-/// in contact). The readings ([`SlipRule`], [`SpringRotation`]) are the same for every lane and
-/// branch once per call; `spring_rate` as for the scalar law.
+/// [`cundall_strack_luding`] over lanes, the one body of eq. 4.16-4.18, without branches on the
+/// lanes: both regimes computed, each lane's chosen by its own test. The readings ([`SlipRule`], [`SpringRotation`]) are the same for every lane and
+/// branch once per call; `spring_rate` as for [`cundall_strack_luding`].
 #[inline(always)]
 pub fn cundall_strack_luding_lanes<T: Lane>(
     p: &CundallStrackLuding,
@@ -322,7 +293,7 @@ pub fn cundall_strack_luding_lanes<T: Lane>(
     V3::select(stick, &trial, &slide_force)
 }
 
-/// [`liggghts_history`] over lanes, without branches (the same operations per lane).
+/// [`liggghts_history`] over lanes, its one body, without branches on the lanes.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn liggghts_history_lanes<T: Lane>(

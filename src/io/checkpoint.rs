@@ -2,7 +2,7 @@
 //! random generator, counters, time series), serialised with bincode behind a header:
 //!
 //! ```text
-//! magic "SABLIER\0" (8 bytes) | format version u32 | law u8 (0 thesis, 1 liggghts)
+//! magic "SABLIER\0" (8 bytes) | format version u32 | law u8 (SceneLaw::TAG: 0 thesis, 1 liggghts)
 //! | payload length u64 | CRC-32 of the payload u32 | payload
 //! ```
 //!
@@ -20,9 +20,8 @@
 //! restore and N steps end identical (tested).
 
 use crate::Error;
-use crate::contact::{LiggghtsHertzHistory, ThesisContact};
 use crate::run::Run;
-use crate::scene::SceneLaw;
+use crate::scene::{LawVisitor, SceneLaw, visit_tag};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
@@ -37,12 +36,13 @@ const LAST_READERS: [(u32, &str, &str); 3] = [
 ];
 const HEADER: usize = 8 + 4 + 1 + 8 + 4;
 
-/// A restored run, with its law.
-pub enum AnyRun {
-    /// The thesis law.
-    Thesis(Box<Run<ThesisContact>>),
-    /// The LIGGGHTS law.
-    Liggghts(Box<Run<LiggghtsHertzHistory>>),
+/// What to do with a restored run, whatever its law: [`visit_bytes`] and [`visit`] call it with
+/// the run of the law the checkpoint names.
+pub trait RunVisitor {
+    /// What it returns.
+    type Output;
+    /// Use the restored run.
+    fn visit<L: SceneLaw>(self, run: Run<L>) -> Self::Output;
 }
 
 /// The checkpoint bytes of a run.
@@ -58,8 +58,9 @@ pub fn to_bytes<L: SceneLaw>(run: &Run<L>) -> Vec<u8> {
     out
 }
 
-/// Restore a run from checkpoint bytes; `path` names the source in errors.
-pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
+/// The payload and format version of checkpoint bytes, checked, and the law tag of its header;
+/// `path` names the source in errors.
+fn open<'a>(bytes: &'a [u8], path: &str) -> Result<(u8, &'a [u8], u32), Error> {
     let bad = |what: String| Error::Checkpoint { path: path.to_string(), what };
     if bytes.len() < HEADER || &bytes[..8] != MAGIC {
         return Err(bad("not a sablier checkpoint (bad magic or shorter than its header)".into()));
@@ -85,11 +86,41 @@ pub fn from_bytes(bytes: &[u8], path: &str) -> Result<AnyRun, Error> {
     if crc32fast::hash(payload) != crc {
         return Err(bad("corrupt: the CRC-32 of its payload does not match".into()));
     }
-    Ok(match tag {
-        ThesisContact::TAG => AnyRun::Thesis(Box::new(restore(payload, version, path)?)),
-        LiggghtsHertzHistory::TAG => AnyRun::Liggghts(Box::new(restore(payload, version, path)?)),
-        t => return Err(bad(format!("unknown contact law tag {t}"))),
+    Ok((tag, payload, version))
+}
+
+/// Restore the run of checkpoint bytes and hand it to `visitor`, with the law its header names;
+/// `path` names the source in errors.
+pub fn visit_bytes<V: RunVisitor>(bytes: &[u8], path: &str, visitor: V) -> Result<V::Output, Error> {
+    struct Restore<'a, V> {
+        payload: &'a [u8],
+        version: u32,
+        path: &'a str,
+        visitor: V,
+    }
+    impl<V: RunVisitor> LawVisitor for Restore<'_, V> {
+        type Output = Result<V::Output, Error>;
+        fn visit<L: SceneLaw>(self) -> Self::Output {
+            Ok(self.visitor.visit(restore::<L>(self.payload, self.version, self.path)?))
+        }
+    }
+    let (tag, payload, version) = open(bytes, path)?;
+    visit_tag(tag, Restore { payload, version, path, visitor }).unwrap_or_else(|| {
+        Err(Error::Checkpoint { path: path.to_string(), what: format!("unknown contact law tag {tag}") })
     })
+}
+
+/// Restore the run of checkpoint bytes as a run of law `L`; an error if the checkpoint holds
+/// another law. `path` names the source in errors.
+pub fn from_bytes<L: SceneLaw>(bytes: &[u8], path: &str) -> Result<Run<L>, Error> {
+    let (tag, payload, version) = open(bytes, path)?;
+    if tag != L::TAG {
+        return Err(Error::Checkpoint {
+            path: path.to_string(),
+            what: format!("holds a run of law tag {tag}, not of model.kind = \"{}\"", L::KIND),
+        });
+    }
+    restore(payload, version, path)
 }
 
 /// The run of a payload of format `version` read from `path`: its scratch restored and its laws
@@ -113,8 +144,14 @@ pub fn write<L: SceneLaw>(path: &Path, run: &Run<L>) -> Result<(), Error> {
     super::write_atomic(path, &to_bytes(run))
 }
 
-/// Read a checkpoint file.
-pub fn read(path: &Path) -> Result<AnyRun, Error> {
+/// Read a checkpoint file and hand its run to `visitor` ([`visit_bytes`]).
+pub fn visit<V: RunVisitor>(path: &Path, visitor: V) -> Result<V::Output, Error> {
+    let bytes = std::fs::read(path).map_err(|e| super::io_err(path, e))?;
+    visit_bytes(&bytes, &path.display().to_string(), visitor)
+}
+
+/// Read a checkpoint file of a run of law `L` ([`from_bytes`]).
+pub fn read<L: SceneLaw>(path: &Path) -> Result<Run<L>, Error> {
     let bytes = std::fs::read(path).map_err(|e| super::io_err(path, e))?;
     from_bytes(&bytes, &path.display().to_string())
 }

@@ -24,7 +24,7 @@ mod law;
 pub mod reinsert;
 mod validate;
 
-pub use law::{Law, SceneLaw};
+pub use law::{LawVisitor, Model, SceneLaw, visit_tag};
 
 pub use geometry::Container;
 
@@ -44,13 +44,12 @@ pub mod as_toml {
     /// Read a scene from its TOML text.
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Scene, D::Error> {
         let text = String::deserialize(d)?;
-        toml::from_str(&text).map_err(|e| D::Error::custom(format!("the checkpoint's scene: {e}")))
+        Scene::from_written_toml(&text, "the checkpoint's scene").map_err(|e| D::Error::custom(e.to_string()))
     }
 }
 
 use crate::Error;
 use crate::clump::ClumpTemplate;
-use crate::contact::{SlipRule, SpringReference, SpringRotation, ThesisContact};
 use crate::integrate::{GearCoefficients, Integrator};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -148,63 +147,6 @@ pub enum GeometryKind {
     Hopper,
     /// A vertical cylinder on a conical bottom (thesis Fig. 31a).
     Silo,
-}
-
-/// The contact law and its parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Model {
-    /// `"thesis"` (eq. 4.13-4.18) or `"liggghts"` (`hertz tangential history`).
-    pub kind: ModelKind,
-    /// Thesis: elastic coefficient E of eq. 4.13 (Pa), not Young's modulus; thesis 1e8.
-    pub e: f64,
-    /// Thesis: normal damping A of eq. 4.14 (s); thesis 0.01.
-    pub damping: f64,
-    /// Thesis: static friction μs; thesis 0.8.
-    pub mu_static: f64,
-    /// Thesis: dynamic friction μd ≤ μs; thesis 0.6.
-    pub mu_dynamic: f64,
-    /// Thesis: tangential spring k_t (N/m); thesis 100 (and 1e5, section 5.3).
-    pub k_t: f64,
-    /// Thesis: tangential damping γ_t (kg/s); thesis 0.1.
-    pub gamma_t: f64,
-    /// Thesis: which reading of eq. 4.18's switch between static and dynamic friction:
-    /// `"hysteresis"` (Luding 2008, the default), `"reset_to_dynamic"` or `"cap_at_static"`
-    /// ([`SlipRule`]).
-    pub slip_rule: SlipRule,
-    /// Thesis: how the spring follows the tangent plane: `"keep_length"` (Luding 2008, the
-    /// default) or `"project"` ([`SpringRotation`]).
-    pub spring_rotation: SpringRotation,
-    /// Thesis: which points the spring joins: `"relative"` (the two bodies' material points,
-    /// Luding 2008, the default) or `"contact_point"` (the grain's material point and the current
-    /// contact point, thesis Fig. 9) ([`SpringReference`]).
-    pub spring: SpringReference,
-    /// LIGGGHTS: Young's modulus Y (Pa).
-    pub young: f64,
-    /// LIGGGHTS: Poisson ratio ν.
-    pub poisson: f64,
-    /// LIGGGHTS: coefficient of restitution e in (0, 1].
-    pub restitution: f64,
-    /// LIGGGHTS: friction coefficient μ.
-    pub friction: f64,
-    /// LIGGGHTS: clip the normal force at zero (`limitForce on`); LIGGGHTS' default is off.
-    pub limit_force: bool,
-    /// Thesis: static friction of grain-wall contacts; unset: `mu_static`.
-    pub wall_mu_static: Option<f64>,
-    /// Thesis: dynamic friction of grain-wall contacts, ≤ the wall's static one; unset: `mu_dynamic`.
-    pub wall_mu_dynamic: Option<f64>,
-    /// LIGGGHTS: friction coefficient of grain-wall contacts; unset: `friction`.
-    pub wall_friction: Option<f64>,
-}
-
-/// Contact law kinds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ModelKind {
-    /// The thesis model: [`ThesisContact`].
-    Thesis,
-    /// LIGGGHTS 3.8 `hertz tangential history`: [`LiggghtsHertzHistory`].
-    Liggghts,
 }
 
 /// Time integration.
@@ -355,33 +297,6 @@ impl Default for Geometry {
     }
 }
 
-impl Default for Model {
-    fn default() -> Self {
-        let t = ThesisContact::THESIS;
-        Self {
-            kind: ModelKind::Thesis,
-            e: t.e.0,
-            damping: t.damping,
-            mu_static: t.tangential.mu_static,
-            mu_dynamic: t.tangential.mu_dynamic,
-            k_t: t.tangential.stiffness,
-            gamma_t: t.tangential.damping,
-            slip_rule: t.tangential.slip,
-            spring_rotation: t.tangential.rotation,
-            spring: t.tangential.reference,
-            // Y = (3/2)(1 − ν²) E: the Young's modulus that gives the thesis' E = 1e8 Pa at ν = 0.1.
-            young: 1.485e8,
-            poisson: 0.1,
-            restitution: 0.5,
-            friction: 0.6,
-            limit_force: false,
-            wall_mu_static: None,
-            wall_mu_dynamic: None,
-            wall_friction: None,
-        }
-    }
-}
-
 impl Default for Integration {
     fn default() -> Self {
         Self { integrator: IntegratorKind::Gear5, dt: None, impact_speed: 2.0, skin: None, sort_grains: true }
@@ -464,12 +379,17 @@ impl Scene {
 
     /// This scene with `KEY=VALUE` overrides applied (`discharge.duration=0.5`,
     /// `geometry.kind="silo"`; a value that is not TOML is taken as a string), validated. Unknown
-    /// keys are errors as in a file.
+    /// keys are errors as in a file. Setting `model.kind` starts the `[model]` table afresh from
+    /// that law's defaults, the other `model.` sets applied on top.
     pub fn with_overrides(&self, sets: &[String]) -> Result<Self, Error> {
         if sets.is_empty() {
             return Ok(self.clone());
         }
         let mut root = toml::Table::try_from(self).expect("a scene always serialises");
+        // Naming another law starts from that law's defaults: the old law's keys are not its keys.
+        if sets.iter().any(|set| set.split_once('=').is_some_and(|(k, _)| k.trim() == "model.kind")) {
+            root.insert("model".into(), toml::Value::Table(toml::Table::new()));
+        }
         for set in sets {
             let Some((key, value)) = set.split_once('=') else {
                 return Err(Error::invalid("--set", set, "KEY=VALUE, e.g. discharge.duration=0.5"));
@@ -492,6 +412,28 @@ impl Scene {
         let scene: Scene = root.try_into().map_err(|e| parse_error("--set", &e))?;
         scene.validate()?;
         Ok(scene)
+    }
+
+    /// Parse and validate a scene that sablier wrote (a checkpoint's scene text, a run folder's
+    /// `scene.toml`), also in the form written before the list of laws: the keys of the other laws
+    /// at their defaults are dropped ([`Model`]). A scene file a user wrote goes through
+    /// [`Scene::from_toml_str`], where such a key is an error.
+    pub fn from_written_toml(text: &str, source: &str) -> Result<Self, Error> {
+        let mut root: toml::Table = toml::from_str(text).map_err(|e| parse_error(source, &e))?;
+        if let Some(toml::Value::Table(model)) = root.get_mut("model") {
+            Model::drop_written_defaults_of_other_laws(model);
+        }
+        let scene: Scene = root.try_into().map_err(|e| parse_error(source, &e))?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Read a run folder's `scene.toml` ([`Scene::from_written_toml`]).
+    pub fn from_run_folder(dir: &Path) -> Result<Self, Error> {
+        let path = dir.join("scene.toml");
+        let text =
+            std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        Self::from_written_toml(&text, &path.display().to_string())
     }
 
     /// Read, parse and validate a TOML scene file.
@@ -616,11 +558,13 @@ fn parse_error(source: &str, e: &toml::de::Error) -> Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::ThesisContact;
 
     #[test]
     fn defaults_are_the_thesis_values() {
         let s = Scene::default();
-        assert_eq!(s.law(), Law::Thesis(ThesisContact::THESIS));
+        assert_eq!(s.laws::<ThesisContact>().unwrap().0, ThesisContact::THESIS);
+        assert_eq!(s.model.kind(), "thesis");
         assert_eq!((s.grains.radius, s.grains.density, s.gravity), (5e-3, 8000.0, 10.0));
         s.validate().unwrap();
         Scene::default_small().validate().unwrap();

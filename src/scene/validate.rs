@@ -1,7 +1,8 @@
 //! Every scene key checked against its allowed range, naming the key, the value and the range.
 
-use super::{GeometryKind, IntegratorKind, ModelKind, Scene, Shape};
+use super::{GeometryKind, IntegratorKind, Scene, Shape};
 use crate::Error;
+use crate::error::{non_negative, positive};
 
 impl Scene {
     /// Check every parameter against its allowed range. Does not check the time step against the
@@ -56,57 +57,7 @@ impl Scene {
         if let Some(rg) = geo.edge_radius {
             positive("geometry.edge_radius", rg, "m")?;
         }
-        let m = &self.model;
-        match m.kind {
-            ModelKind::Thesis => {
-                positive("model.e", m.e, "Pa")?;
-                non_negative("model.damping", m.damping, "s")?;
-                non_negative("model.mu_static", m.mu_static, "")?;
-                if !(m.mu_dynamic >= 0.0 && m.mu_dynamic <= m.mu_static) {
-                    return Err(Error::invalid(
-                        "model.mu_dynamic",
-                        m.mu_dynamic,
-                        &format!("0 <= mu_dynamic <= mu_static = {}", m.mu_static),
-                    ));
-                }
-                positive("model.k_t", m.k_t, "N/m")?;
-                non_negative("model.gamma_t", m.gamma_t, "kg/s")?;
-                if m.wall_friction.is_some() {
-                    return Err(Error::invalid(
-                        "model.wall_friction",
-                        m.wall_friction.unwrap_or_default(),
-                        "only with model.kind = \"liggghts\"; the thesis law takes wall_mu_static, wall_mu_dynamic",
-                    ));
-                }
-                let (ws, wd) = self.wall_friction();
-                non_negative("model.wall_mu_static", ws, "")?;
-                if !(wd >= 0.0 && wd <= ws) {
-                    return Err(Error::invalid(
-                        "model.wall_mu_dynamic",
-                        wd,
-                        &format!("0 <= wall_mu_dynamic <= wall_mu_static = {ws}"),
-                    ));
-                }
-            }
-            ModelKind::Liggghts => {
-                positive("model.young", m.young, "Pa")?;
-                if !(m.poisson > -1.0 && m.poisson < 0.5) {
-                    return Err(Error::invalid("model.poisson", m.poisson, "-1 < poisson < 0.5"));
-                }
-                if !(m.restitution > 0.0 && m.restitution <= 1.0) {
-                    return Err(Error::invalid("model.restitution", m.restitution, "0 < restitution <= 1"));
-                }
-                non_negative("model.friction", m.friction, "")?;
-                if m.wall_mu_static.is_some() || m.wall_mu_dynamic.is_some() {
-                    return Err(Error::invalid(
-                        "model.wall_mu_static",
-                        m.wall_mu_static.or(m.wall_mu_dynamic).unwrap_or_default(),
-                        "only with model.kind = \"thesis\"; the LIGGGHTS law takes wall_friction",
-                    ));
-                }
-                non_negative("model.wall_friction", self.wall_friction().0, "")?;
-            }
-        }
+        self.model.validate()?;
         let i = &self.integration;
         if let Some(dt) = i.dt {
             positive("integration.dt", dt, "s")?;
@@ -206,12 +157,4 @@ impl Scene {
         }
         Ok(())
     }
-}
-
-fn positive(key: &str, v: f64, unit: &str) -> Result<(), Error> {
-    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value > 0 {unit}"))) }
-}
-
-fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), Error> {
-    if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(key, v, &format!("a finite value >= 0 {unit}"))) }
 }
