@@ -2,7 +2,7 @@
 //! the exponents and the rate, for several placements of the averaging windows and averaging
 //! times, from one run's snapshots (thesis 5.2).
 //!
-//! Each row is one window placement ([`VARIANTS`]) over one averaging time (the first `span`
+//! Each row is one window placement (`VARIANTS`) over one averaging time (the first `span`
 //! seconds of the steady window, or all of it). Its numbers:
 //! - I_LMF averaged over the windows of the lower and of the upper half (in ρ) of the fit range;
 //! - I_MF by four definitions: the ratio of the grain-weighted mean wall and centre speeds over the

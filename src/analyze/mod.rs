@@ -121,7 +121,7 @@ pub(crate) struct Gathered {
 }
 
 /// Analyse the run in `dir`; write `dir/analysis/*.csv` and `dir/analysis/report.md`: each study
-/// of [`studies`], the figures of [`figures`] and the [`report`](report::report).
+/// of `studies`, the figures of `figures` and the report of `report`.
 pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let g = gather(dir, opt)?;
     let out = dir.join("analysis");
