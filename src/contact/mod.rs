@@ -10,6 +10,7 @@
 //! This module owns the force arithmetic only. It never sees the particle arrays: the caller
 //! builds a [`ContactGeometry`] for the contact and applies the returned [`ContactForce`].
 
+pub mod geometry;
 pub mod liggghts;
 pub mod normal;
 pub mod tangential;
@@ -17,6 +18,7 @@ pub mod thesis;
 #[cfg(test)]
 pub(crate) mod toy;
 
+pub use geometry::relative_kinematics;
 pub use liggghts::{LiggghtsHertzHistory, LiggghtsKeys};
 pub use thesis::{ThesisContact, ThesisKeys};
 
@@ -207,28 +209,6 @@ pub trait LawKeys:
     fn laws(&self) -> (Self::Law, Self::Law);
     /// Every key against its allowed range, named `model.KEY` in the error.
     fn validate(&self) -> Result<(), crate::Error>;
-}
-
-/// The relative kinematics of a contact between `i` and `j` at distance `distance` (m) along the
-/// unit `normal` (from `i` towards `j`): overlap rate (m/s) and tangential velocity at the
-/// contact point (m/s).
-///
-/// The contact point lies at `a_i = R_i − ξ/2` from `i` and `a_j = R_j − ξ/2` from `j`, so that
-/// `a_i + a_j` equals the centre distance and the torques conserve angular momentum exactly.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn relative_kinematics(
-    normal: &Vec3,
-    lever_i: f64,
-    lever_j: f64,
-    v_i: &Vec3,
-    v_j: &Vec3,
-    omega_i: &Vec3,
-    omega_j: &Vec3,
-) -> (f64, Vec3) {
-    let v_rel = (v_i - v_j) + (omega_i * lever_i + omega_j * lever_j).cross(normal);
-    let vn = v_rel.dot(normal);
-    (vn, v_rel - normal * vn)
 }
 
 #[cfg(test)]

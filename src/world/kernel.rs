@@ -3,16 +3,7 @@
 //! ([`wall_contact`]).
 
 use super::*;
-
-/// The other grains of a group of pair slots, in lanes.
-#[derive(Clone, Copy, Default)]
-pub(super) struct LaneInput<T> {
-    pub(super) x: V3<T>,
-    pub(super) r: T,
-    pub(super) v: V3<T>,
-    pub(super) m: T,
-    pub(super) w: V3<T>,
-}
+pub(super) use crate::contact::geometry::{self, LaneBody};
 
 /// What a group of pair slots gives: force on `i` (N), torques on `i` and `j` (N m), per lane.
 pub(super) struct LaneOutput<T> {
@@ -21,59 +12,29 @@ pub(super) struct LaneOutput<T> {
     pub(super) torque_j: V3<T>,
 }
 
-/// Whether grains whose centres are `dist2` (m²) apart and whose radii sum to `sum` (m) touch,
-/// per lane: closer than the sum of the radii and not at the same point. One formula for the
-/// sweep's sorting of slots and the kernel, so that both decide alike.
-#[inline(always)]
-pub(super) fn touching_lanes<T: Lane>(dist2: T, sum: T) -> T::Mask {
-    dist2.lt(sum * sum) & !dist2.eq(T::splat(0.0))
-}
-
-/// Whether the grains of views `a` and `b` touch: [`touching_lanes`] on one lane, computed with
-/// the operations of [`pair_lanes`] (the same bits, so the same decision).
+/// Whether the grains of views `a` and `b` touch: [`geometry::touching`] on one lane, computed
+/// with the operations of [`geometry::sphere_sphere`] (the same bits, so the same decision).
 #[inline(always)]
 pub(super) fn touching(a: &GrainView, b: &GrainView) -> bool {
     let v = |x: &Vec3| V3::new(x.x, x.y, x.z);
-    touching_lanes((v(&b.x) - v(&a.x)).norm_squared(), a.r + b.r)
+    geometry::touching((v(&b.x) - v(&a.x)).norm_squared(), a.r + b.r)
 }
 
-/// The contacts between the grains `a` and `b` (one pair per lane): the contact
-/// geometry (normal from a reciprocal of the distance, the contact point at `R − ξ/2` from
-/// each centre), the law's [`ContactLaw::force_lanes`], and per lane a zero result and a fresh
-/// history where the grains are apart (or coincide). No branches, so four lanes make vector code.
+/// The contacts between the grains `a` and `b` (one pair per lane): the contact geometry
+/// ([`geometry::sphere_sphere`]), the law's [`ContactLaw::force_lanes`], the torques, and per lane
+/// a zero result and a fresh history where the grains are apart (or coincide). No branches, so
+/// four lanes make vector code.
 #[inline(always)]
 pub(super) fn pair_lanes<T: Lane, L: ContactLaw>(
     law: &L,
-    a: &LaneInput<T>,
-    b: &LaneInput<T>,
+    a: &LaneBody<T>,
+    b: &LaneBody<T>,
     h: &mut LaneHistory<T>,
     dt: f64,
 ) -> LaneOutput<T> {
-    let d = b.x - a.x;
-    let ri = a.r;
-    let sum = ri + b.r;
-    let dist2 = d.norm_squared();
-    let touching = touching_lanes(dist2, sum);
-    let dist = dist2.sqrt();
-    let normal = d.scale(T::splat(1.0) / dist);
-    let overlap = sum - dist;
-    let half = T::splat(0.5) * overlap;
-    let (lever_i, lever_j) = (ri - half, b.r - half);
-    let (vi, wi) = (a.v, a.w);
-    let v_rel = (vi - b.v) + (wi.scale(lever_i) + b.w.scale(lever_j)).cross(&normal);
-    let rate = v_rel.dot(&normal);
-    let vt = v_rel - normal.scale(rate);
-    let mi = a.m;
-    let g = LaneGeometry {
-        normal,
-        overlap,
-        overlap_rate: rate,
-        tangential_velocity: vt,
-        // The pair's contact-point spring rate is v_t/2 (ContactGeometry::pair).
-        contact_point_velocity: if law.reads_contact_point_velocity() { vt.scale(T::splat(0.5)) } else { vt },
-        r_eff: ri * b.r / sum,
-        m_eff: mi * b.m / (mi + b.m),
-    };
+    let c = geometry::sphere_sphere(a, b, law.reads_contact_point_velocity());
+    let (g, touching, lever_i, lever_j) = (c.geometry, c.touching, c.lever_i, c.lever_j);
+    let normal = g.normal;
     let mut hist = *h;
     let (fn_, ft) = law.force_lanes(&g, &mut hist, dt);
     let force = ft - normal.scale(fn_);

@@ -19,7 +19,7 @@
 //! contact sweep over slabs, `simd` the AVX2 switch.
 
 use crate::clump::Clumps;
-use crate::contact::lanes::{F4, Lane, LaneGeometry, LaneHistory, V3, Wide};
+use crate::contact::lanes::{F4, Lane, LaneHistory, V3, Wide};
 use crate::contact::{ContactGeometry, ContactLaw, TangentialHistory, relative_kinematics};
 use crate::integrate::{Integrator, gear5, verlet};
 use crate::neighbour::{NeighbourList, Tracker};

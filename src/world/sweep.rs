@@ -134,14 +134,14 @@ pub(super) trait Sink {
 /// # Safety
 /// Nothing writes these views meanwhile.
 #[inline(always)]
-pub(super) unsafe fn gather<W: Wide>(views: &ViewChunks, idx: [usize; 4]) -> LaneInput<W> {
+pub(super) unsafe fn gather<W: Wide>(views: &ViewChunks, idx: [usize; 4]) -> LaneBody<W> {
     // Written out, not with `array::map`: the hot loop outgrows the inliner's budget otherwise.
     let v = |k: usize| unsafe { views.at(idx[k]).rows() };
     let rows = [v(0), v(1), v(2), v(3)];
     let [xx, xy, xz, r] = W::transpose([&rows[0][0], &rows[1][0], &rows[2][0], &rows[3][0]]);
     let [vx, vy, vz, m] = W::transpose([&rows[0][1], &rows[1][1], &rows[2][1], &rows[3][1]]);
     let [wx, wy, wz, _] = W::transpose([&rows[0][2], &rows[1][2], &rows[2][2], &rows[3][2]]);
-    LaneInput { x: V3::new(xx, xy, xz), r, v: V3::new(vx, vy, vz), m, w: V3::new(wx, wy, wz) }
+    LaneBody { x: V3::new(xx, xy, xz), r, v: V3::new(vx, vy, vz), m, w: V3::new(wx, wy, wz) }
 }
 
 impl<L: ContactLaw> Ctx<'_, L> {
@@ -230,7 +230,7 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 let [ix, iy, iz, ir] = W::transpose([row(p[0][0]), row(p[1][0]), row(p[2][0]), row(p[3][0])]);
                 let [jx, jy, jz, jr] = W::transpose([row(p[0][1]), row(p[1][1]), row(p[2][1]), row(p[3][1])]);
                 let d = V3::new(jx, jy, jz) - V3::new(ix, iy, iz);
-                let m = W::mask_store(touching_lanes(d.norm_squared(), ir + jr));
+                let m = W::mask_store(geometry::touching(d.norm_squared(), ir + jr));
                 for (k, &t) in m.iter().enumerate() {
                     sort(s + k, t);
                 }
