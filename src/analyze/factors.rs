@@ -163,15 +163,12 @@ const BLOCKS: usize = 10;
 /// means.
 fn rate(dir: &Path, t_from: f64, t_to: f64) -> Result<Value, Error> {
     let path = dir.join("discharge.csv");
-    let text = std::fs::read_to_string(&path).map_err(|e| crate::io::io_err(&path, e))?;
+    let table = crate::io::table::Table::read(&path)?;
     let mut bins = Vec::new();
-    for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
-        let f: Vec<f64> = line.split(',').map(|x| x.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
+    for row in &table.rows {
+        let f: Vec<f64> = row.iter().map(|x| x.parse::<f64>().unwrap_or(f64::NAN)).collect();
         if f.len() < 4 || f.iter().take(4).any(|x| !x.is_finite()) {
-            return Err(Error::Scene {
-                origin: path.display().to_string(),
-                message: format!("malformed line `{line}`"),
-            });
+            return Err(crate::io::table::Table::malformed(&path, row));
         }
         if f[0] >= t_from - 1e-9 && f[1] <= t_to + 1e-9 {
             bins.push((f[1] - f[0], f[3]));

@@ -8,6 +8,7 @@ use super::studies::{ForceStudy, ProfileStudy, SpectraStudy};
 use super::window::{column, vectors};
 use super::{Gathered, Options, recent_start, summary_value};
 use crate::io::snapshot;
+use crate::io::table::Table;
 use crate::measure::pdf;
 use crate::{Error, Vec3};
 use std::path::{Path, PathBuf};
@@ -308,12 +309,12 @@ fn force_network(gal: &mut Figures, g: &Gathered, out: &Path) -> Result<(), Erro
 /// The discharge rate against time, beside Beverloo's.
 fn discharge(gal: &mut Figures, g: &Gathered, out: &Path) {
     let dir = &g.dir;
-    if let Ok(text) = std::fs::read_to_string(dir.join("discharge.csv")) {
-        let rate: Vec<(f64, f64)> = text
-            .lines()
-            .skip(1)
-            .filter_map(|l| {
-                let f: Vec<f64> = l.split(',').filter_map(|x| x.parse().ok()).collect();
+    if let Ok(table) = Table::read(&dir.join("discharge.csv")) {
+        let rate: Vec<(f64, f64)> = table
+            .rows
+            .iter()
+            .filter_map(|f| {
+                let f: Vec<f64> = f.iter().filter_map(|x| x.parse().ok()).collect();
                 (f.len() >= 6).then(|| (0.5 * (f[0] + f[1]), f[5]))
             })
             .collect();

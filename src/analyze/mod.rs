@@ -19,6 +19,7 @@ mod studies;
 mod window;
 
 use crate::io::snapshot;
+use crate::io::table::Table;
 use crate::measure::field::VelocityField;
 use crate::measure::fit;
 use crate::measure::pdf::Tail;
@@ -171,14 +172,10 @@ fn gather(dir: &Path, opt: &Options) -> Result<Gathered, Error> {
     let d = scene.geometry.orifice_diameter;
     let path = WallPath::of(&c);
     let rho0 = path.rho0();
-    let walls =
-        std::fs::read_to_string(dir.join("walls.csv")).map_err(|e| crate::io::io_err(&dir.join("walls.csv"), e))?;
+    let walls = Table::read(&dir.join("walls.csv"))?;
     // Wall index of the cone and, for a silo, of the cylinder (a hopper's guard is no wall of the study).
     let wall_index = |name: &str| {
-        walls.lines().skip(1).find_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f.get(1) == Some(&name)).then(|| f[0].parse::<f64>().ok()).flatten()
-        })
+        walls.rows.iter().find_map(|f| (f.get(1).is_some_and(|n| n == name)).then(|| Table::number(f, 0))?)
     };
     let cone = wall_index("cone").unwrap_or(0.0);
     let cylinder = match c.kind {

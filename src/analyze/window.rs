@@ -3,6 +3,7 @@
 //! the steady snapshots and the free-surface crop.
 
 use crate::io::snapshot;
+use crate::io::table::Table;
 use crate::scene::Scene;
 use crate::{Error, Vec3};
 use std::path::Path;
@@ -17,21 +18,16 @@ pub(crate) struct Entry {
 
 /// The snapshot index of a run (`snapshots/index.csv`).
 pub(crate) fn read_index(path: &Path) -> Result<Vec<Entry>, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| crate::io::io_err(path, e))?;
-    let bad =
-        |line: &str| Error::Scene { origin: path.display().to_string(), message: format!("malformed line `{line}`") };
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            if f.len() < 4 {
-                return Err(bad(l));
-            }
+    let table = Table::read(path)?;
+    table
+        .rows
+        .iter()
+        .map(|row| {
+            let bad = || Table::malformed(path, row);
             Ok(Entry {
-                index: f[0].parse().map_err(|_| bad(l))?,
-                time: f[2].parse().map_err(|_| bad(l))?,
-                phase: f[3].to_string(),
+                index: row.first().and_then(|f| f.parse().ok()).ok_or_else(bad)?,
+                time: Table::number(row, 2).ok_or_else(bad)?,
+                phase: row.get(3).ok_or_else(bad)?.clone(),
             })
         })
         .collect()
@@ -57,9 +53,9 @@ pub(crate) fn vectors(names: &[String], cols: &[Vec<f64>], prefix: [&str; 3], pa
 /// Duration of the trajectory plot (s), thesis Fig. 29.
 /// A value of a run's `summary.csv` (quantity,value,unit), if present and finite.
 pub fn summary_value(dir: &Path, quantity: &str) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join("summary.csv")).ok()?;
-    let prefix = format!("{quantity},");
-    text.lines().find(|l| l.starts_with(&prefix))?.split(',').nth(1)?.parse::<f64>().ok().filter(|v| v.is_finite())
+    let table = Table::read(&dir.join("summary.csv")).ok()?;
+    let row = table.rows.iter().find(|r| r.first().is_some_and(|q| q == quantity))?;
+    Table::number(row, 1).filter(|v| v.is_finite())
 }
 
 /// The snapshots of the steady discharge of the run in `dir`: those taken while discharging, from

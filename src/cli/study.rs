@@ -23,6 +23,7 @@
 
 use sablier::Error;
 use sablier::io::checkpoint::{self, RunVisitor};
+use sablier::io::table::Table;
 use sablier::run::Run;
 use sablier::scene::SceneLaw;
 use std::path::{Path, PathBuf};
@@ -271,7 +272,6 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         return Err(Error::invalid("runs", "none", "one or more run folders after `sablier study factors`"));
     }
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| io_err(p, e));
     let mut table = String::new();
     let mut placements = String::new();
     let mut series = Vec::new();
@@ -281,16 +281,15 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
             sablier::analyze::factors::factors_default(run, 2.0)?;
         }
         let name = run.file_name().map_or(run.display().to_string(), |n| n.to_string_lossy().into_owned());
-        let text = read(&csv)?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let factors = Table::read(&csv)?;
+        let header: Vec<&str> = factors.header.iter().map(String::as_str).collect();
         if table.is_empty() {
             table = "| run | windows | time (s) | I_LMF lower | I_LMF upper | I_MF ρ, grains | I_MF ρ, windows | I_MF heights | \
                      ⟨I_LMF⟩ | n_c | n_w | rate (kg/s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
                 .to_string();
             placements = table.clone();
         }
-        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        let rows: Vec<Vec<&str>> = factors.rows.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
         fn field<'a>(header: &[&str], r: &[&'a str], name: &str) -> Option<&'a str> {
             header.iter().position(|h| *h == name).and_then(|i| r.get(i).copied())
         }
@@ -325,15 +324,13 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         {
             placements += &line(r);
         }
-        let prof = read(&run.join("analysis").join("factors_profiles.csv"))?;
-        let mut pl = prof.lines();
-        let ph: Vec<&str> = pl.next().unwrap_or_default().split(',').collect();
-        let vi = ph.iter().position(|h| *h == "i_lmf_today");
+        let prof = Table::read(&run.join("analysis").join("factors_profiles.csv"))?;
+        let vi = prof.column("i_lmf_today");
         let mut points = Vec::new();
-        for l in pl {
-            let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+        for r in &prof.rows {
             if let Some(vi) = vi {
-                points.push((f[0], f[vi]));
+                let at = |k: usize| Table::number(r, k).unwrap_or(f64::NAN);
+                points.push((at(0), at(vi)));
             }
         }
         // A running average over 5 windows (10 mm), as the thesis smooths α (§6.1): the centre

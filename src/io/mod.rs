@@ -9,6 +9,7 @@
 
 pub mod checkpoint;
 pub mod snapshot;
+pub mod table;
 pub mod vtk;
 pub mod writer;
 

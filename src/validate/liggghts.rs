@@ -338,14 +338,14 @@ pub fn run_sablier(c: &CollisionCase) -> Result<CollisionResult, Error> {
     Ok(CollisionResult { v1: p.velocity[0], w1: p.omega[0], v2, w2, duration: duration_from_gaps(&gaps, c.dt) })
 }
 
-/// The stored LIGGGHTS results: `case,quantity,value` rows after `#` provenance lines.
+/// The stored LIGGGHTS results: `case,quantity,value` rows after `#` provenance lines (rows
+/// without a number in their third field are left out).
 pub fn read_reference(text: &str) -> Vec<(String, String, f64)> {
-    text.lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("case,"))
-        .filter_map(|l| {
-            let mut it = l.split(',');
-            Some((it.next()?.to_string(), it.next()?.to_string(), it.next()?.trim().parse().ok()?))
-        })
+    let Ok(table) = crate::io::table::Table::parse(text, "the LIGGGHTS reference") else { return Vec::new() };
+    table
+        .rows
+        .iter()
+        .filter_map(|r| Some((r.first()?.clone(), r.get(1)?.clone(), crate::io::table::Table::number(r, 2)?)))
         .collect()
 }
 
