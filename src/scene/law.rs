@@ -332,5 +332,9 @@ mod tests {
         let (_, _, straight) = scene.model.visit(Steps(scene.clone(), dt, 100));
         let (tag, resumed) = checkpoint::visit_bytes(&bytes, "toy", More(50)).unwrap();
         assert_eq!((tag, resumed), (Toy::TAG, straight));
+        let Err(e) = checkpoint::from_bytes::<ThesisContact>(&bytes, "toy") else {
+            panic!("a toy run is no thesis run")
+        };
+        assert!(e.to_string().contains("law tag 255, not of model.kind = \"thesis\""), "{e}");
     }
 }
