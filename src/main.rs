@@ -185,7 +185,12 @@ enum BenchKind {
     /// Time step pushed up to and past the advised limit for three models and both integrators.
     Stability,
     /// Work-precision: collision errors against the cost of a simulated second, per integrator and dt.
-    Accuracy,
+    /// The plot goes to runs/bench/ (with --store: the tracked validation/results/).
+    Accuracy {
+        /// Write the plot to validation/results/ (tracked) instead of runs/bench/.
+        #[arg(long)]
+        store: bool,
+    },
     /// Work-precision on the built-in hopper: discharge rate and v_c(ρ) against wall time for
     /// Gear-5 and velocity Verlet at several dt, against Gear-5 at its advised dt (half its limit).
     AccuracyHopper {
@@ -233,7 +238,7 @@ fn main() {
             }
             BenchKind::Sizes { grain_steps } => cli::bench::bench_sizes(grain_steps),
             BenchKind::Stability => cli::bench::bench_stability(),
-            BenchKind::Accuracy => cli::bench::bench_accuracy(),
+            BenchKind::Accuracy { store } => cli::bench::bench_accuracy(store),
             BenchKind::AccuracyHopper { discharge } => cli::bench::bench_accuracy_hopper(discharge),
             BenchKind::Liggghts { grains, steps, rounds } => cli::bench::bench_liggghts(grains, steps, rounds),
             BenchKind::Skip { grains, steps } => cli::bench::bench_skip(grains, steps),

@@ -255,7 +255,7 @@ pub(crate) fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
     Ok(0)
 }
 
-pub(crate) fn bench_accuracy() -> Result<i32, Error> {
+pub(crate) fn bench_accuracy(store: bool) -> Result<i32, Error> {
     use sablier::bench::{Model, accuracy, cheapest};
     println!(
         "bench accuracy: head-on collision at the impact speed against dt = limit/1024 (Gear-5); cost = measured step time on a 2,000-grain packed box x 1/dt ({})",
@@ -285,7 +285,8 @@ pub(crate) fn bench_accuracy() -> Result<i32, Error> {
         };
         println!("| {} | {} | {} | {} |", m.name(), c(1e-2), c(1e-3), c(1e-4));
     }
-    let dir = Path::new("validation/results");
+    // The tracked plot changes only with --store, as for `sablier validate`.
+    let dir = Path::new(if store { "validation/results" } else { "runs/bench" });
     if sablier::analyze::plots::font_available() {
         use sablier::analyze::plots::{Series, palette, xy};
         std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
