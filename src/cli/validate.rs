@@ -228,9 +228,10 @@ fn validate_family(
     let rows = compare(&reference)?;
     let table = liggghts::markdown(&rows);
     print!("{table}");
-    std::fs::create_dir_all("validation/results")
-        .map_err(|e| Error::Io { path: "validation/results".into(), source: e })?;
-    sablier::io::write_atomic(Path::new(&format!("validation/results/liggghts_{family}.md")), table.as_bytes())?;
+    // The tracked table changes only with --store; otherwise it goes to runs/validate/.
+    let dir = Path::new(if store { "validation/results" } else { "runs/validate" });
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+    sablier::io::write_atomic(&dir.join(format!("liggghts_{family}.md")), table.as_bytes())?;
     let bad = rows.iter().filter(|r| !r.agrees()).count();
     let worst = rows.iter().map(|r| r.difference).fold(0.0, f64::max);
     println!(
