@@ -282,27 +282,27 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         }
         let name = run.file_name().map_or(run.display().to_string(), |n| n.to_string_lossy().into_owned());
         let factors = Table::read(&csv)?;
-        let header: Vec<&str> = factors.header.iter().map(String::as_str).collect();
         if table.is_empty() {
             table = "| run | windows | time (s) | I_LMF lower | I_LMF upper | I_MF ρ, grains | I_MF ρ, windows | I_MF heights | \
                      ⟨I_LMF⟩ | n_c | n_w | rate (kg/s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
                 .to_string();
             placements = table.clone();
         }
-        let rows: Vec<Vec<&str>> = factors.rows.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
-        fn field<'a>(header: &[&str], r: &[&'a str], name: &str) -> Option<&'a str> {
-            header.iter().position(|h| *h == name).and_then(|i| r.get(i).copied())
+        let rows = &factors.rows;
+        fn field<'a>(t: &Table, r: &'a [String], name: &str) -> Option<&'a str> {
+            t.column(name).and_then(|i| r.get(i)).map(String::as_str)
         }
-        let cell = |r: &[&str], name: &str| match (field(&header, r, name), field(&header, r, &format!("{name}_err"))) {
-            (Some(v), Some(e)) => format!("{v} ± {e}"),
-            _ => "n/a".into(),
-        };
-        let line = |r: &[&str]| {
+        let cell =
+            |r: &[String], name: &str| match (field(&factors, r, name), field(&factors, r, &format!("{name}_err"))) {
+                (Some(v), Some(e)) => format!("{v} ± {e}"),
+                _ => "n/a".into(),
+            };
+        let line = |r: &[String]| {
             format!(
                 "| {name} | {} | {}-{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                field(&header, r, "variant").unwrap_or("?"),
-                field(&header, r, "t_from_s").unwrap_or("?"),
-                field(&header, r, "t_to_s").unwrap_or("?"),
+                field(&factors, r, "variant").unwrap_or("?"),
+                field(&factors, r, "t_from_s").unwrap_or("?"),
+                field(&factors, r, "t_to_s").unwrap_or("?"),
                 cell(r, "i_lmf_lower"),
                 cell(r, "i_lmf_upper"),
                 cell(r, "i_mf_rho_grains"),
@@ -314,14 +314,13 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
                 cell(r, "rate_kg_s"),
             )
         };
-        for r in rows.iter().filter(|r| field(&header, r, "variant") == Some("today")) {
+        for r in rows.iter().filter(|r| field(&factors, r, "variant") == Some("today")) {
             table += &line(r);
         }
-        let last_span = rows.iter().rev().find_map(|r| field(&header, r, "t_to_s")).unwrap_or("");
-        for r in rows
-            .iter()
-            .filter(|r| field(&header, r, "t_to_s") == Some(last_span) && field(&header, r, "variant") != Some("today"))
-        {
+        let last_span = rows.iter().rev().find_map(|r| field(&factors, r, "t_to_s")).unwrap_or("");
+        for r in rows.iter().filter(|r| {
+            field(&factors, r, "t_to_s") == Some(last_span) && field(&factors, r, "variant") != Some("today")
+        }) {
             placements += &line(r);
         }
         let prof = Table::read(&run.join("analysis").join("factors_profiles.csv"))?;

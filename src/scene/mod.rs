@@ -431,8 +431,7 @@ impl Scene {
     /// Read a run folder's `scene.toml` ([`Scene::from_written_toml`]).
     pub fn from_run_folder(dir: &Path) -> Result<Self, Error> {
         let path = dir.join("scene.toml");
-        let text =
-            std::fs::read_to_string(&path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(&path).map_err(|e| crate::io::io_err(&path, e))?;
         Self::from_written_toml(&text, &path.display().to_string())
     }
 
