@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Import cycles between the library's modules (issue 21): a module of src/ (its file, tests left
-out) depends on another when it names it as `crate::a::b` or `super::b`; parent and child (mod.rs
+"""Import cycles between the modules of the library and of the application above it (issue 21): a
+module of src/ or of the harness validation/src/ (the binary's `validate`; its file, tests left out) depends on another when it names it as `crate::a::b` or `super::b`; parent and child (mod.rs
 and its files) are one unit's inside and not counted as a cycle. Prints every strongly connected
 component of more than one module and exits 1 if there is one; exits 0 and prints nothing when
 the graph is acyclic. Usage: scripts/import-cycles.py [SRC_DIR]"""
@@ -11,15 +11,20 @@ import sys
 src = sys.argv[1] if len(sys.argv) > 1 else "src"
 
 
-def module(path):
-    p = path[len(src) + 1:-3]
+def module(path, root=None, prefix=""):
+    root = root or src
+    p = prefix + path[len(root) + 1:-3]
     if p.endswith("/mod"):
         p = p[:-4]
     return p.replace("/", "::")
 
 
 mods = {module(f): f for f in glob.glob(f"{src}/**/*.rs", recursive=True)
-        if not f.endswith("main.rs") and not f.startswith(f"{src}/cli")}
+        if not f.endswith("main.rs") and not f.endswith("/tests.rs") and not f.startswith(f"{src}/cli")}
+# The harness is the binary's `validate` module (`#[path]` in src/main.rs), beside analyze and bench.
+harness = "validation/src"
+mods.update({module(f, harness, "validate/"): f for f in glob.glob(f"{harness}/**/*.rs", recursive=True)
+             if not f.endswith("tests.rs")})
 edges = {m: set() for m in mods}
 for m, f in mods.items():
     text = open(f, encoding="utf-8").read()

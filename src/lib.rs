@@ -28,18 +28,17 @@
 //! - [`measure`]: discharge rate, packing fraction, Beverloo, velocity profiles and fields, wall
 //!   forces, spectra, force PDFs, power-law fits;
 //! - [`io`]: CSV, Parquet snapshots, ParaView frames, checkpoints, the run folder;
-//! - [`analyze`]: the analyses of a finished run folder (profiles, I_LMF, fits, α, ring PDFs, the
-//!   factor table) and their plots;
-//! - [`bench`], [`validate`], [`testing`]: the benchmarks, the LIGGGHTS harness and the shared test
-//!   support (application layers that issue 21 moves out of the engine);
+//! - [`testing`]: the shared test support (packings, binary collisions, the Padé restitution);
+//! - [`sched`]: the thread pools and the work sharing of the step;
 //! - [`error`]: the one error type, naming the key, the value and the allowed range.
+//!
+//! The application sits above the engine, in the `sablier` binary: the commands, the analyses of a
+//! run folder and their plots, the benchmark tables, and the LIGGGHTS harness (`validation/`).
 //!
 //! SI units everywhere. See `docs/model.md` for every equation and its source.
 
 #![warn(missing_docs)]
 
-pub mod analyze;
-pub mod bench;
 pub mod clump;
 pub mod contact;
 pub mod error;
@@ -50,10 +49,9 @@ pub mod neighbour;
 pub mod particles;
 pub mod run;
 pub mod scene;
-mod sched;
+pub mod sched;
 pub mod stability;
 pub mod testing;
-pub mod validate;
 pub mod walls;
 pub mod world;
 

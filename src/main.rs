@@ -7,7 +7,11 @@ use sablier::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+mod analyze;
+mod bench;
 mod cli;
+#[path = "../validation/src/mod.rs"]
+mod validate;
 
 /// Set by Ctrl-C (the handler is installed once per process): the running case writes its
 /// checkpoint and stops, and a study stops after it.
@@ -244,7 +248,7 @@ fn main() {
             BenchKind::Skip { grains, steps } => cli::bench::bench_skip(grains, steps),
         },
         Command::Analyze { run, factors: true, span } => cli::analyze_factors(&run, span),
-        Command::Analyze { run, factors: false, .. } => sablier::analyze::analyze(&run, &sablier::analyze::Options::default()).map(|s| {
+        Command::Analyze { run, factors: false, .. } => crate::analyze::analyze(&run, &crate::analyze::Options::default()).map(|s| {
             println!(
                 "{} snapshots ({:.3}-{:.3} s): v_c exponent {}, v_w exponent {}, I_LMF {:.3}-{:.3}, I_MF {:.3}, α plateau {:.2}, \
                  pooled force tail {:?}",

@@ -207,7 +207,7 @@ fn take(range: &AtomicU64, front: bool) -> Option<usize> {
 }
 
 /// A thread pool of `threads` threads.
-pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool, crate::Error> {
+pub fn pool(threads: usize) -> Result<rayon::ThreadPool, crate::Error> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

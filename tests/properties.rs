@@ -485,18 +485,6 @@ fn removing_grains_keeps_the_history_of_the_others() {
     assert!(worst < 1e-9 * travel, "{worst} vs {travel}");
 }
 
-/// Spheres integrate no quaternions unless asked (`Particles::new(false)`): that skip must not change
-/// the results. The same packed box with and without orientation, 300 steps: with orientation,
-/// Gear-5 predicts ω from the quaternion (eq. 4.9) instead of its own series, so the two paths
-/// agree to their truncation error and rounding (measured 3e-13 of the travel, 5e-12 of the spin);
-/// 1e-9 would be far below any physical effect and far above that.
-#[test]
-fn skipping_orientation_of_spheres_changes_nothing() {
-    let s = sablier::bench::skip_orientation(500, 100).unwrap();
-    println!("position difference {:.2e}, spin difference {:.2e}", s.position_difference, s.spin_difference);
-    assert!(s.position_difference < 1e-9 && s.spin_difference < 1e-9, "{s:?}");
-}
-
 proptest! {
     /// The pair kernels over four lanes give, lane by lane, the same bits as over one `f64` (so a
     /// contact's result does not depend on the group it falls in), and the one-contact `force`

@@ -20,12 +20,12 @@
 //! error is the standard error of its 10 block means.
 
 use super::window::{Entry, free_surface_crop, steady_snapshots, vectors};
-use crate::Error;
-use crate::io::snapshot;
-use crate::measure::fit;
-use crate::measure::profiles::Profiles;
-use crate::measure::wallpath::WallPath;
-use crate::scene::Scene;
+use sablier::Error;
+use sablier::io::snapshot;
+use sablier::measure::fit;
+use sablier::measure::profiles::Profiles;
+use sablier::measure::wallpath::WallPath;
+use sablier::scene::Scene;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -163,12 +163,12 @@ const BLOCKS: usize = 10;
 /// means.
 fn rate(dir: &Path, t_from: f64, t_to: f64) -> Result<Value, Error> {
     let path = dir.join("discharge.csv");
-    let table = crate::io::table::Table::read(&path)?;
+    let table = sablier::io::table::Table::read(&path)?;
     let mut bins = Vec::new();
     for row in &table.rows {
         let f: Vec<f64> = row.iter().map(|x| x.parse::<f64>().unwrap_or(f64::NAN)).collect();
         if f.len() < 4 || f.iter().take(4).any(|x| !x.is_finite()) {
-            return Err(crate::io::table::Table::malformed(&path, row));
+            return Err(sablier::io::table::Table::malformed(&path, row));
         }
         if f[0] >= t_from - 1e-9 && f[1] <= t_to + 1e-9 {
             bins.push((f[1] - f[0], f[3]));
@@ -197,7 +197,7 @@ fn rate(dir: &Path, t_from: f64, t_to: f64) -> Result<Value, Error> {
 pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> Result<Vec<Row>, Error> {
     let scene = Scene::from_run_folder(dir)?;
     let c = scene.container();
-    if c.kind != crate::scene::GeometryKind::Hopper {
+    if c.kind != sablier::scene::GeometryKind::Hopper {
         return Err(Error::invalid("run", dir.display(), "a hopper run (the factor table compares heights on a cone)"));
     }
     let r = scene.grains.radius;
@@ -284,8 +284,8 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
         });
     }
     let out = dir.join("analysis");
-    std::fs::create_dir_all(&out).map_err(|e| crate::io::io_err(&out, e))?;
-    crate::io::write_atomic(&out.join("factors.csv"), table(&rows).as_bytes())?;
+    std::fs::create_dir_all(&out).map_err(|e| sablier::io::io_err(&out, e))?;
+    sablier::io::write_atomic(&out.join("factors.csv"), table(&rows).as_bytes())?;
     // I_LMF(ρ) of each placement over the whole window (the last set of each variant).
     let whole: Vec<&(f64, f64, Variant, Profiles)> = sets.iter().rev().take(vars.len()).rev().collect();
     let mut s = String::from("rho_m");
@@ -293,7 +293,7 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
         let _ = write!(s, ",v_c_{0}_m_s,v_w_{0}_m_s,i_lmf_{0},i_lmf_err_{0}", v.name);
     }
     s.push('\n');
-    let points: Vec<Vec<crate::measure::profiles::ProfilePoint>> = whole.iter().map(|w| w.3.points()).collect();
+    let points: Vec<Vec<sablier::measure::profiles::ProfilePoint>> = whole.iter().map(|w| w.3.points()).collect();
     for k in 0..points[0].len() {
         let rho = points[0][k].rho;
         if rho < fit.0 || rho > fit.2 {
@@ -305,7 +305,7 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
         }
         s.push('\n');
     }
-    crate::io::write_atomic(&out.join("factors_profiles.csv"), s.as_bytes())?;
+    sablier::io::write_atomic(&out.join("factors_profiles.csv"), s.as_bytes())?;
     Ok(rows)
 }
 

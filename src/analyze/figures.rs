@@ -7,10 +7,10 @@ use super::plots;
 use super::studies::{ForceStudy, ProfileStudy, SpectraStudy};
 use super::window::{column, vectors};
 use super::{Gathered, Options, recent_start, summary_value};
-use crate::io::snapshot;
-use crate::io::table::Table;
-use crate::measure::pdf;
-use crate::{Error, Vec3};
+use sablier::io::snapshot;
+use sablier::io::table::Table;
+use sablier::measure::pdf;
+use sablier::{Error, Vec3};
 use std::path::{Path, PathBuf};
 
 /// The figures drawn: a note for the report (why none were drawn), each figure's caption and

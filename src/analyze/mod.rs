@@ -18,16 +18,16 @@ mod report;
 mod studies;
 mod window;
 
-use crate::io::snapshot;
-use crate::io::table::Table;
-use crate::measure::field::VelocityField;
-use crate::measure::fit;
-use crate::measure::pdf::Tail;
-use crate::measure::profiles::Profiles;
-use crate::measure::wallforce::WallForces;
-use crate::measure::wallpath::{Segment, WallPath};
-use crate::scene::{Container, Scene};
-use crate::{Error, Vec3};
+use sablier::io::snapshot;
+use sablier::io::table::Table;
+use sablier::measure::field::VelocityField;
+use sablier::measure::fit;
+use sablier::measure::pdf::Tail;
+use sablier::measure::profiles::Profiles;
+use sablier::measure::wallforce::WallForces;
+use sablier::measure::wallpath::{Segment, WallPath};
+use sablier::scene::{Container, Scene};
+use sablier::{Error, Vec3};
 use std::path::{Path, PathBuf};
 pub use window::summary_value;
 use window::{Entry, column, free_surface_crop, steady_snapshots, vectors};
@@ -126,11 +126,11 @@ pub(crate) struct Gathered {
 pub fn analyze(dir: &Path, opt: &Options) -> Result<Summary, Error> {
     let g = gather(dir, opt)?;
     let out = dir.join("analysis");
-    std::fs::create_dir_all(&out).map_err(|e| crate::io::io_err(&out, e))?;
+    std::fs::create_dir_all(&out).map_err(|e| sablier::io::io_err(&out, e))?;
     let mut files = Vec::new();
     let mut write = |name: &str, text: &str| -> Result<(), Error> {
         let p = out.join(name);
-        crate::io::write_atomic(&p, text.as_bytes())?;
+        sablier::io::write_atomic(&p, text.as_bytes())?;
         files.push(p);
         Ok(())
     };
@@ -179,8 +179,8 @@ fn gather(dir: &Path, opt: &Options) -> Result<Gathered, Error> {
     };
     let cone = wall_index("cone").unwrap_or(0.0);
     let cylinder = match c.kind {
-        crate::scene::GeometryKind::Silo => wall_index("cylinder"),
-        crate::scene::GeometryKind::Hopper => None,
+        sablier::scene::GeometryKind::Silo => wall_index("cylinder"),
+        sablier::scene::GeometryKind::Hopper => None,
     };
     let chosen = steady_snapshots(dir, &scene)?;
     let snap = |kind: &str, k: u64| dir.join("snapshots").join(format!("{kind}_{k:06}.parquet"));
@@ -245,3 +245,6 @@ fn gather(dir: &Path, opt: &Options) -> Result<Gathered, Error> {
         recent,
     })
 }
+
+#[cfg(test)]
+mod tests;

@@ -31,7 +31,7 @@ pub(super) fn report(
         scene.geometry.theta_deg,
         d / r,
         match &scene.model {
-            crate::scene::Model::Thesis(k) => format!("k_t = {} N/m (thesis law)", k.k_t),
+            sablier::scene::Model::Thesis(k) => format!("k_t = {} N/m (thesis law)", k.k_t),
             other => format!("{} law", other.kind()),
         },
         chosen[0].time,
@@ -41,8 +41,8 @@ pub(super) fn report(
         z_crop,
         rho_top,
         match c.kind {
-            crate::scene::GeometryKind::Hopper => "The wall is the cone.".to_string(),
-            crate::scene::GeometryKind::Silo => format!(
+            sablier::scene::GeometryKind::Hopper => "The wall is the cone.".to_string(),
+            sablier::scene::GeometryKind::Silo => format!(
                 "The wall is the {} (ρ* from 0 to {:.4} m) and then the cylinder of radius {:.4} m; on the cylinder ρ is \
                  the distance √(R_c² + z²) of the wall point from the cone vertex and ρ* the length along the wall from \
                  the orifice edge.",

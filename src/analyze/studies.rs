@@ -1,16 +1,16 @@
 //! The studies of `sablier analyze`, one function each, in the order of the thesis' chapters 5
-//! and 6 and of the measurements they read (`crate::measure`): the velocity field
+//! and 6 and of the measurements they read (`sablier::measure`): the velocity field
 //! ([`velocity_field_csv`], `measure::field`), the profiles and mass flow indices ([`profiles`],
 //! `measure::profiles`, `measure::fit`), the wall-force spectra ([`spectra`], `measure::spectrum`)
 //! and the wall-force distributions per ring ([`force_pdfs`], `measure::pdf`). Each returns its
 //! numbers and its tables; [`super::analyze`] writes them.
 
 use super::{Gathered, Options, fmt};
-use crate::measure::fit::{self, PowerLaw};
-use crate::measure::pdf::{self, Tail};
-use crate::measure::profiles::ProfilePoint;
-use crate::measure::spectrum;
-use crate::measure::wallforce::AZIMUTHS;
+use sablier::measure::fit::{self, PowerLaw};
+use sablier::measure::pdf::{self, Tail};
+use sablier::measure::profiles::ProfilePoint;
+use sablier::measure::spectrum;
+use sablier::measure::wallforce::AZIMUTHS;
 use std::fmt::Write as _;
 
 /// Thesis 5.1: the mean speed on 2 mm cells (`velocity_field.csv`), cells outside the container left out.

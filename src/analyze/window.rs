@@ -2,10 +2,10 @@
 //! ([`super::analyze`], [`super::factors`]): the snapshot index, the columns of a Parquet table,
 //! the steady snapshots and the free-surface crop.
 
-use crate::io::snapshot;
-use crate::io::table::Table;
-use crate::scene::Scene;
-use crate::{Error, Vec3};
+use sablier::io::snapshot;
+use sablier::io::table::Table;
+use sablier::scene::Scene;
+use sablier::{Error, Vec3};
 use std::path::Path;
 
 /// One line of `snapshots/index.csv`.

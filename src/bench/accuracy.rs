@@ -100,14 +100,14 @@ pub struct LongRun {
 /// analytic tests, torque-free, spun near its intermediate axis at 10 rad/s (it flips every 3.2 s):
 /// drift of energy and angular momentum, and the quaternion norm (renormalised each step).
 pub fn long_rigid_body(steps: u64) -> Result<LongRun, Error> {
-    use crate::integrate::{GearCoefficients, gear5};
+    use sablier::integrate::{GearCoefficients, gear5};
     let r = 5e-3;
-    let t = crate::clump::ClumpTemplate::new(
+    let t = sablier::clump::ClumpTemplate::new(
         vec![Vec3::zeros(), Vec3::new(2.0 * r, 0.0, 0.0), Vec3::new(0.0, 3.0 * r, 0.0)],
         vec![r, 0.8 * r, 0.6 * r],
     )?;
     let b = t.rigid_body(8000.0)?;
-    let mut p = crate::Particles::new(true);
+    let mut p = sablier::Particles::new(true);
     p.push_body(
         Vec3::zeros(),
         Vec3::zeros(),
@@ -115,7 +115,7 @@ pub fn long_rigid_body(steps: u64) -> Result<LongRun, Error> {
         2.0 * r,
         b.mass,
         b.principal_moments,
-        crate::Quat::identity(),
+        sablier::Quat::identity(),
     );
     gear5::initialise_accelerations(&mut p, Vec3::zeros());
     let c = GearCoefficients::VELOCITY_DEPENDENT;
@@ -142,7 +142,7 @@ pub struct HopperPoint {
     pub integrator: &'static str,
     /// Time step (s).
     pub dt: f64,
-    /// `dt` over the integrator's own stability limit (the advice, [`crate::stability`]).
+    /// `dt` over the integrator's own stability limit (the advice, [`sablier::stability`]).
     pub dt_over_limit: f64,
     /// Steps run (fill, settling and discharge).
     pub steps: u64,
@@ -168,13 +168,13 @@ pub struct HopperPoint {
 /// discharge rate, v_c(ρ) every 2 mm (6 mm windows, every 5 ms of the steady discharge) and the wall
 /// time of each run. `progress` is called after each run.
 pub fn hopper_accuracy(
-    cases: &[(crate::scene::IntegratorKind, f64)],
+    cases: &[(sablier::scene::IntegratorKind, f64)],
     discharge: f64,
     mut progress: impl FnMut(&HopperPoint),
 ) -> Result<Vec<HopperPoint>, Error> {
-    use crate::measure::profiles::Profiles;
-    use crate::measure::wallpath::WallPath;
-    use crate::run::{Phase, Run};
+    use sablier::measure::profiles::Profiles;
+    use sablier::measure::wallpath::WallPath;
+    use sablier::run::{Phase, Run};
     let mut out = Vec::new();
     for &(kind, factor) in cases {
         let mut scene = Scene::default_small();
@@ -226,7 +226,7 @@ pub fn hopper_accuracy(
             .collect();
         let point = HopperPoint {
             integrator: match kind {
-                crate::scene::IntegratorKind::Verlet => "verlet",
+                sablier::scene::IntegratorKind::Verlet => "verlet",
                 _ => "gear5",
             },
             dt,

@@ -6,14 +6,14 @@
 //! hopper), `peers` (LIGGGHTS and LAMMPS throughput), `skip` (what each skipped piece saves). Still
 //! in the library: moving the benchmarks above the engine is issue 21, item 4, not yet done.
 
-use crate::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
-use crate::integrate::Integrator;
-use crate::scene::{LawVisitor, Scene, SceneLaw};
-use crate::testing::{head_on, packed_box};
-use crate::{Error, Vec3, World};
+use sablier::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
+use sablier::integrate::Integrator;
+use sablier::scene::{LawVisitor, Scene, SceneLaw};
+use sablier::testing::{head_on, packed_box};
+use sablier::{Error, Vec3, World};
 use std::time::Instant;
 
-use crate::sched::pool;
+use sablier::sched::pool;
 
 mod accuracy;
 mod peers;

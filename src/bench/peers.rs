@@ -8,7 +8,7 @@ use super::*;
 /// nve/sphere`, `steps` steps of `dt` (s), no gravity (the state stays packed), no output but the
 /// loop time.
 pub fn liggghts_box_input(top: f64, dt: f64, steps: u64, skin: f64) -> String {
-    let mut x = String::from("# sablier bench liggghts: the packed box (written by sablier::bench)\n");
+    let mut x = String::from("# sablier bench liggghts: the packed box (written by crate::bench)\n");
     x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
     x += "read_data data.case\n";
     x += &format!("neighbor {skin:e} bin\nneigh_modify delay 0\n");
@@ -49,12 +49,12 @@ pub struct PeerThroughput {
 fn peer_box(
     grains: usize,
     workdir: &std::path::Path,
-) -> Result<(crate::Particles, Vec<crate::walls::Wall>, f64), Error> {
+) -> Result<(sablier::Particles, Vec<sablier::walls::Wall>, f64), Error> {
     let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
     std::fs::create_dir_all(workdir).map_err(io)?;
     let (p, walls) = packed_box(grains, 1);
     let top = match walls[3].shape {
-        crate::walls::WallShape::Plane { point, .. } => point.x,
+        sablier::walls::WallShape::Plane { point, .. } => point.x,
         _ => unreachable!("packed_box's fourth wall is the plane x = top"),
     };
     let data = crate::validate::hopper::hopper_data("bench", &p, 8000.0, Vec3::repeat(-0.01), Vec3::repeat(top + 0.01));
@@ -109,7 +109,7 @@ pub fn liggghts_throughput(grains: usize, steps: u64, workdir: &std::path::Path)
 /// elastic force as our law, its damping and tangential constants are of the same cost but not the
 /// same values: a throughput comparison, not a validation), `fix nve/sphere`, no gravity.
 pub fn lammps_box_input(top: f64, dt: f64, steps: u64, skin: f64) -> String {
-    let mut x = String::from("# sablier bench liggghts: the packed box for LAMMPS (written by sablier::bench)\n");
+    let mut x = String::from("# sablier bench liggghts: the packed box for LAMMPS (written by crate::bench)\n");
     x += "atom_style sphere\natom_modify map array\nboundary f f f\nnewton off\ncomm_modify vel yes\nunits si\n";
     x += "read_data data.case\n";
     x += &format!("neighbor {skin:e} bin\nneigh_modify delay 0\n");

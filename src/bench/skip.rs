@@ -26,9 +26,9 @@ pub fn skip_orientation(grains: usize, steps: u64) -> Result<SkipOrientation, Er
     // own first step (a clone of the stepped world would carry uninitialised quaternion derivatives).
     let (mut p, walls) = packed_box(grains, 1);
     let n = p.len();
-    let zero = crate::Quat::new(0.0, 0.0, 0.0, 0.0);
-    p.orientation = Some(crate::particles::Orientation {
-        q: vec![crate::Quat::identity(); n],
+    let zero = sablier::Quat::new(0.0, 0.0, 0.0, 0.0);
+    p.orientation = Some(sablier::particles::Orientation {
+        q: vec![sablier::Quat::identity(); n],
         q1: vec![zero; n],
         q2: vec![zero; n],
         q3: vec![zero; n],
@@ -140,7 +140,7 @@ pub struct Skip {
 
 /// Run `doing` and `skipping` (two copies of one state) `steps` steps per round, 3 alternating
 /// rounds, on the current thread pool; their throughput and whether they end equal.
-pub fn skip_pair<L: crate::contact::ContactLaw>(
+pub fn skip_pair<L: sablier::contact::ContactLaw>(
     mut doing: World<L>,
     mut skipping: World<L>,
     steps: u64,
@@ -186,7 +186,7 @@ pub fn skip_history(grains: usize, steps: u64) -> Result<(Skip, f64), Error> {
     for v in &mut p.velocity {
         *v *= 10.0;
     }
-    let law = crate::contact::HertzFrictionless { e: crate::contact::HertzCoefficient(1e8) };
+    let law = sablier::contact::HertzFrictionless { e: sablier::contact::HertzCoefficient(1e8) };
     let mut skipping = World::new(p, walls, law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-4)?;
     skipping.sort_grains = true;
     skipping.step()?;
@@ -212,21 +212,21 @@ pub fn skip_pair_forces(grains: usize, steps: u64) -> Result<Skip, Error> {
 /// The AVX2 copies of the contact sweeps (same bits) against the SSE2 baseline, on the packed box
 /// of `grains`: `doing` is the baseline, `skipping` the AVX2 copy. `None` without AVX2.
 pub fn skip_avx2(grains: usize, steps: u64) -> Result<Option<Skip>, Error> {
-    crate::world::set_avx2(true);
-    if !crate::world::uses_avx2() {
+    sablier::world::set_avx2(true);
+    if !sablier::world::uses_avx2() {
         return Ok(None);
     }
     let mut worlds = [packed_world(grains)?, packed_world(grains)?];
     let mut t = [0.0; 2];
     for _ in 0..3 {
         for (k, w) in worlds.iter_mut().enumerate() {
-            crate::world::set_avx2(k == 1);
+            sablier::world::set_avx2(k == 1);
             let start = Instant::now();
             w.run_steps(steps)?;
             t[k] += start.elapsed().as_secs_f64();
         }
     }
-    crate::world::set_avx2(true);
+    sablier::world::set_avx2(true);
     let bits = |w: &World<ThesisContact>| -> Vec<u64> {
         let p = &w.particles;
         p.position.iter().chain(&p.velocity).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
@@ -238,4 +238,19 @@ pub fn skip_avx2(grains: usize, steps: u64) -> Result<Option<Skip>, Error> {
         steps: 3 * steps,
         identical: bits(&worlds[0]) == bits(&worlds[1]),
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    /// Spheres integrate no quaternions unless asked (`Particles::new(false)`): that skip must not change
+    /// the results. The same packed box with and without orientation, 300 steps: with orientation,
+    /// Gear-5 predicts ω from the quaternion (eq. 4.9) instead of its own series, so the two paths
+    /// agree to their truncation error and rounding (measured 3e-13 of the travel, 5e-12 of the spin);
+    /// 1e-9 would be far below any physical effect and far above that.
+    #[test]
+    fn skipping_orientation_of_spheres_changes_nothing() {
+        let s = super::skip_orientation(500, 100).unwrap();
+        println!("position difference {:.2e}, spin difference {:.2e}", s.position_difference, s.spin_difference);
+        assert!(s.position_difference < 1e-9 && s.spin_difference < 1e-9, "{s:?}");
+    }
 }

@@ -45,7 +45,7 @@ impl Model {
 }
 
 /// A head-on grain-grain collision of two grains of the scene's mean radius at `speed` (m/s).
-pub(super) fn collide(scene: &Scene, dt: f64, speed: f64) -> Result<crate::testing::Collision, Error> {
+pub(super) fn collide(scene: &Scene, dt: f64, speed: f64) -> Result<sablier::testing::Collision, Error> {
     struct HeadOn<'a> {
         scene: &'a Scene,
         dt: f64,
@@ -53,7 +53,7 @@ pub(super) fn collide(scene: &Scene, dt: f64, speed: f64) -> Result<crate::testi
         max: u64,
     }
     impl LawVisitor for HeadOn<'_> {
-        type Output = Result<crate::testing::Collision, Error>;
+        type Output = Result<sablier::testing::Collision, Error>;
         fn visit<L: SceneLaw>(self) -> Self::Output {
             let s = self.scene;
             let (law, _) = s.laws::<L>()?;

@@ -83,7 +83,7 @@ pub(crate) fn bench_threads(
     };
     println!("bench threads: {what}, {steps} steps x {rounds} rounds, median round ({})", machine());
     let rows = match checkpoint {
-        None => sablier::bench::threads(grains, steps, rounds, max)?,
+        None => crate::bench::threads(grains, steps, rounds, max)?,
         Some(path) => {
             struct Threads {
                 steps: u64,
@@ -91,12 +91,9 @@ pub(crate) fn bench_threads(
                 max: usize,
             }
             impl RunVisitor for Threads {
-                type Output = Result<(Vec<sablier::bench::ThreadsRow>, String), Error>;
+                type Output = Result<(Vec<crate::bench::ThreadsRow>, String), Error>;
                 fn visit<L: SceneLaw>(self, run: Run<L>) -> Self::Output {
-                    Ok((
-                        sablier::bench::threads_on(&run.world, self.steps, self.rounds, self.max)?,
-                        describe(&run.world),
-                    ))
+                    Ok((crate::bench::threads_on(&run.world, self.steps, self.rounds, self.max)?, describe(&run.world)))
                 }
             }
             let (rows, about) = checkpoint::visit(path, Threads { steps, rounds, max })??;
@@ -152,7 +149,7 @@ pub(crate) fn bench_sizes(grain_steps: f64) -> Result<i32, Error> {
     println!(
         "| grains | grain-steps/s | relative to 1e4 | heap bytes per grain | contacts per grain |\n|---|---|---|---|---|"
     );
-    let rows = sablier::bench::sizes(&[1_000, 10_000, 100_000], grain_steps)?;
+    let rows = crate::bench::sizes(&[1_000, 10_000, 100_000], grain_steps)?;
     let mid = rows[1].grain_steps_per_s;
     for r in &rows {
         println!(
@@ -168,7 +165,7 @@ pub(crate) fn bench_sizes(grain_steps: f64) -> Result<i32, Error> {
 }
 
 pub(crate) fn bench_stability() -> Result<i32, Error> {
-    use sablier::bench::{STABILITY_FACTORS, stability};
+    use crate::bench::{STABILITY_FACTORS, stability};
     println!(
         "bench stability: head-on grain-grain collisions (R = 5 mm, 8000 kg/m³), dt = f x the advised limit at 2 m/s, \
          f in {STABILITY_FACTORS:?} ({})",
@@ -192,7 +189,7 @@ pub(crate) fn bench_stability() -> Result<i32, Error> {
             r.fails_at.map_or("> 5".into(), |v| format!("{:.2}", v / r.predicted_at_speed))
         );
     }
-    let l = sablier::bench::long_rigid_body(10_000_000)?;
+    let l = crate::bench::long_rigid_body(10_000_000)?;
     println!(
         "\nlong run: torque-free asymmetric clump (L-shaped, 3 spheres), Gear-5, dt = 1e-4 s, {} steps (1000 s, ~300 flips):\n\
          | ΔE/E | ΔL/L (world frame) | max ||q| − 1| |\n|---|---|---|\n| {:.1e} | {:.1e} | {:.1e} |",
@@ -213,7 +210,7 @@ pub(crate) fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
     );
     let cases =
         [(Gear5, 0.5), (Gear5, 1.0), (Gear5, 2.0), (Verlet, 1.0), (Verlet, 0.5), (Verlet, 0.25), (Verlet, 0.125)];
-    let points = sablier::bench::hopper_accuracy(&cases, discharge, |p| {
+    let points = crate::bench::hopper_accuracy(&cases, discharge, |p| {
         eprintln!(
             "  {} dt {:.3e} s: {} steps in {:.0} s, rate {:.4} ± {:.4} kg/s{}",
             p.integrator,
@@ -231,8 +228,8 @@ pub(crate) fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
          |---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for p in &points {
-        let (dev, noise, n) = sablier::bench::profile_difference(&p.v_c, &reference.v_c);
-        let (dev_w, noise_w, n_w) = sablier::bench::profile_difference(&p.v_w, &reference.v_w);
+        let (dev, noise, n) = crate::bench::profile_difference(&p.v_c, &reference.v_c);
+        let (dev_w, noise_w, n_w) = crate::bench::profile_difference(&p.v_w, &reference.v_w);
         let sigma = p.rate_error.hypot(reference.rate_error);
         println!(
             "| {} | {:.3e} | {} | {:.0} | {:.4} ± {:.4} | {:+.4} | {:.2} | {:.4} | {:.4} | {n} | {dev_w:.4} | {noise_w:.4} | {n_w} |",
@@ -256,7 +253,7 @@ pub(crate) fn bench_accuracy_hopper(discharge: f64) -> Result<i32, Error> {
 }
 
 pub(crate) fn bench_accuracy(store: bool) -> Result<i32, Error> {
-    use sablier::bench::{Model, accuracy, cheapest};
+    use crate::bench::{Model, accuracy, cheapest};
     println!(
         "bench accuracy: head-on collision at the impact speed against dt = limit/1024 (Gear-5); cost = measured step time on a 2,000-grain packed box x 1/dt ({})",
         machine()
@@ -287,8 +284,8 @@ pub(crate) fn bench_accuracy(store: bool) -> Result<i32, Error> {
     }
     // The tracked plot changes only with --store, as for `sablier validate`.
     let dir = Path::new(if store { "validation/results" } else { "runs/bench" });
-    if sablier::analyze::plots::font_available() {
-        use sablier::analyze::plots::{Series, palette, xy};
+    if crate::analyze::plots::font_available() {
+        use crate::analyze::plots::{Series, palette, xy};
         std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
         let mut series = Vec::new();
         for (k, m) in Model::ALL.iter().enumerate() {
@@ -326,7 +323,7 @@ pub(crate) fn bench_accuracy(store: bool) -> Result<i32, Error> {
 }
 
 pub(crate) fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
-    let s = sablier::bench::skip_orientation(grains, steps)?;
+    let s = crate::bench::skip_orientation(grains, steps)?;
     println!(
         "bench skip: packed box of {grains} grains, thesis law, Gear-5, dt 1e-6 s, {steps} steps x 3 rounds, {} threads ({})",
         rayon::current_num_threads(),
@@ -341,7 +338,7 @@ pub(crate) fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         s.position_difference,
         s.spin_difference
     );
-    let r = sablier::bench::skip_rebuild(grains, steps)?;
+    let r = crate::bench::skip_rebuild(grains, steps)?;
     println!(
         "| neighbour rebuilds at every step, instead of when a grain has moved half the skin ({} rebuilds in {} steps) | {:.3e} | {:.3e} | {:.0} % | {} | |",
         r.rebuilds,
@@ -351,8 +348,8 @@ pub(crate) fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
         100.0 * (1.0 - r.every_step / r.when_needed),
         if r.identical { "0 (same bits)" } else { "differs" }
     );
-    let same = |s: &sablier::bench::Skip| if s.identical { "0 (equal)" } else { "differs" };
-    let row = |what: String, s: &sablier::bench::Skip| {
+    let same = |s: &crate::bench::Skip| if s.identical { "0 (equal)" } else { "differs" };
+    let row = |what: String, s: &crate::bench::Skip| {
         println!(
             "| {what} | {:.3e} | {:.3e} | {:.0} % | {} | |",
             s.doing,
@@ -361,18 +358,18 @@ pub(crate) fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
             same(s)
         )
     };
-    let w = sablier::bench::skip_walls(grains, steps)?;
+    let w = crate::bench::skip_walls(grains, steps)?;
     row("every grain tested against every wall, instead of those within the skin of one".into(), &w);
-    let (h, bytes) = sablier::bench::skip_history(grains, steps)?;
+    let (h, bytes) = crate::bench::skip_history(grains, steps)?;
     row(
         format!(
             "a tangential history kept and carried for a frictionless law (Hertz, grains at 1 m/s, skin 0.1 mm; {bytes:.0} B per grain)"
         ),
         &h,
     );
-    let o = sablier::bench::skip_pair_forces(grains, steps)?;
+    let o = crate::bench::skip_pair_forces(grains, steps)?;
     row("pair forces kept at every step with no grain-contact output asked for (one thread)".into(), &o);
-    match sablier::bench::skip_avx2(grains, steps)? {
+    match crate::bench::skip_avx2(grains, steps)? {
         Some(a) => row("contact sweeps in the SSE2 baseline, instead of their AVX2 copy (same operations)".into(), &a),
         None => println!("| AVX2 copy of the contact sweeps | (no AVX2 on this processor) | | | | |"),
     }
@@ -393,8 +390,8 @@ pub(crate) fn bench_liggghts(grains: usize, steps: u64, rounds: usize) -> Result
     let mut lammps_version = None;
     let mut version = String::new();
     for round in 1..=rounds {
-        let t = sablier::bench::liggghts_throughput(grains, steps, Path::new("validation/scratch/bench"))?;
-        let lammps = sablier::bench::lammps_throughput(grains, steps, Path::new("validation/scratch/bench-lammps"));
+        let t = crate::bench::liggghts_throughput(grains, steps, Path::new("validation/scratch/bench"))?;
+        let lammps = crate::bench::lammps_throughput(grains, steps, Path::new("validation/scratch/bench-lammps"));
         let lam = match lammps {
             Ok((l, v)) => {
                 lammps_version = Some(v);

@@ -14,8 +14,8 @@ pub fn analyze_factors(run: &Path, span: f64) -> Result<i32, Error> {
     if !(span > 0.0 && span.is_finite()) {
         return Err(Error::invalid("--span", span, "a finite time > 0 s"));
     }
-    let rows = sablier::analyze::factors::factors_default(run, span)?;
-    let pm = |v: sablier::analyze::factors::Value| format!("{:.3}±{:.3}", v.value, v.error);
+    let rows = crate::analyze::factors::factors_default(run, span)?;
+    let pm = |v: crate::analyze::factors::Value| format!("{:.3}±{:.3}", v.value, v.error);
     println!(
         "{:<15} {:>13} {:>5} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12} {:>12}",
         "windows",

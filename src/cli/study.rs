@@ -256,8 +256,8 @@ pub fn report(keep_in: &Path) -> Result<(), Error> {
 
 /// The full analysis and the factor table of one finished case.
 fn analyse(dir: &Path) -> Result<(), Error> {
-    sablier::analyze::analyze(dir, &sablier::analyze::Options::default())?;
-    sablier::analyze::factors::factors_default(dir, 2.0)?;
+    crate::analyze::analyze(dir, &crate::analyze::Options::default())?;
+    crate::analyze::factors::factors_default(dir, 2.0)?;
     println!("analysed {}", dir.display());
     Ok(())
 }
@@ -278,7 +278,7 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
     for (k, run) in runs.iter().enumerate() {
         let csv = run.join("analysis").join("factors.csv");
         if !csv.exists() || !run.join("analysis").join("factors_profiles.csv").exists() {
-            sablier::analyze::factors::factors_default(run, 2.0)?;
+            crate::analyze::factors::factors_default(run, 2.0)?;
         }
         let name = run.file_name().map_or(run.display().to_string(), |n| n.to_string_lossy().into_owned());
         let factors = Table::read(&csv)?;
@@ -336,10 +336,10 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         // windows hold few grains.
         let smooth = sablier::measure::fit::running_average(&points.iter().map(|p| p.1).collect::<Vec<_>>(), 5);
         let points: Vec<(f64, f64)> = points.iter().zip(smooth).map(|(p, y)| (p.0, y)).collect();
-        series.push(sablier::analyze::plots::Series {
+        series.push(crate::analyze::plots::Series {
             name,
             points,
-            color: sablier::analyze::plots::palette(k),
+            color: crate::analyze::plots::palette(k),
             markers: false,
             errors: Vec::new(),
         });
@@ -351,8 +351,8 @@ pub fn factors(runs: &[PathBuf], out: &Path) -> Result<i32, Error> {
         out.display()
     );
     std::fs::write(out.join("factors.md"), md).map_err(|e| io_err(out, e))?;
-    if sablier::analyze::plots::font_available() {
-        sablier::analyze::plots::xy(
+    if crate::analyze::plots::font_available() {
+        crate::analyze::plots::xy(
             &out.join("i_lmf"),
             "I_LMF(ρ), today's windows, whole steady window, 5-window running mean",
             "ρ (m)",

@@ -8,8 +8,8 @@
 //! (I_LMF(ρ)), `analysis/alpha.csv` (α(ρ*)), `analysis/force_rings.csv` (the tail of each ring's
 //! force PDF), `summary.csv` (packing fraction, wall time) and `provenance.txt`.
 
+use crate::analyze::plots::{self, Series};
 use sablier::Error;
-use sablier::analyze::plots::{self, Series};
 use sablier::scene::Scene;
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -129,7 +129,7 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
     } else {
         Vec::new()
     };
-    let summary = |q: &str| sablier::analyze::summary_value(dir, q).unwrap_or(f64::NAN);
+    let summary = |q: &str| crate::analyze::summary_value(dir, q).unwrap_or(f64::NAN);
     let (theta_deg, d) = (scene.geometry.theta_deg, scene.geometry.orifice_diameter);
     let fit_range =
         (factors.get("rho_lo_m").copied().unwrap_or(f64::NAN), factors.get("rho_hi_m").copied().unwrap_or(f64::NAN));

@@ -1,16 +1,16 @@
 //! `sablier validate liggghts CASE`: the LIGGGHTS cross-validation families (collisions, clumps,
 //! hopper, incline), live or against the stored references, with their tolerances
-//! ([`sablier::validate`]).
+//! ([`crate::validate`]).
 
 use sablier::Error;
 use std::path::{Path, PathBuf};
 
 type Reference = Vec<(String, String, f64)>;
 type LiveRun = Box<dyn Fn() -> Result<(Reference, String), Error>>;
-type Compare = Box<dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>>;
+type Compare = Box<dyn Fn(&Reference) -> Result<Vec<crate::validate::liggghts::Row>, Error>>;
 
 pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Result<i32, Error> {
-    use sablier::validate::liggghts;
+    use crate::validate::liggghts;
     if code != "liggghts" {
         return Err(Error::invalid("code", code, "liggghts"));
     }
@@ -44,7 +44,7 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                             &c,
                             &liggghts::run_sablier(&c)?,
                             reference,
-                            sablier::validate::COLLISION_TOLERANCE,
+                            crate::validate::COLLISION_TOLERANCE,
                         ));
                     }
                     Ok(rows)
@@ -52,7 +52,7 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
             ),
             "clumps" => (
                 Box::new(move || {
-                    use sablier::validate::clumps;
+                    use crate::validate::clumps;
                     let mut rows = Vec::new();
                     let mut version = String::new();
                     for c in clumps::clump_drop_cases() {
@@ -66,24 +66,24 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                     Ok((rows, version))
                 }),
                 Box::new(|reference: &Reference| {
-                    use sablier::validate::clumps;
+                    use crate::validate::clumps;
                     let mut rows = Vec::new();
                     for c in clumps::clump_drop_cases() {
                         let ours = clumps::run_sablier_clump(&c, reference, c.dt)?;
-                        rows.extend(clumps::compare_clump(&c, &ours, reference, sablier::validate::CLUMP_TOLERANCE));
+                        rows.extend(clumps::compare_clump(&c, &ours, reference, crate::validate::CLUMP_TOLERANCE));
                     }
                     let c = clumps::clump_pack_case();
                     let mut runs = vec![clumps::run_sablier_pack(&c, reference, 0.0)?];
                     for shift in clumps::PACK_SHIFTS {
                         runs.push(clumps::run_sablier_pack(&c, reference, shift)?);
                     }
-                    rows.extend(clumps::compare_pack(&c, &runs, reference, sablier::validate::hopper::T99_4DOF));
+                    rows.extend(clumps::compare_pack(&c, &runs, reference, crate::validate::hopper::T99_4DOF));
                     Ok(rows)
                 }),
             ),
             "hopper" => (
                 Box::new(move || {
-                    use sablier::validate::hopper;
+                    use crate::validate::hopper;
                     let mut rows = Vec::new();
                     let mut version = String::new();
                     for c in hopper::hopper_cases() {
@@ -95,7 +95,7 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                     Ok((rows, version))
                 }),
                 Box::new(move |reference: &Reference| {
-                    use sablier::validate::hopper;
+                    use crate::validate::hopper;
                     let mut rows = Vec::new();
                     for c in hopper::hopper_cases() {
                         println!("hopper: sablier on {} ({} grains, 1 thread) ...", c.name, c.grains);
@@ -132,7 +132,7 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                             &c,
                             &ours,
                             reference,
-                            sablier::validate::INCLINE_TOLERANCE,
+                            crate::validate::INCLINE_TOLERANCE,
                         ));
                     }
                     Ok(rows)
@@ -150,9 +150,9 @@ fn validate_family(
     live: bool,
     store: bool,
     live_run: &dyn Fn() -> Result<(Reference, String), Error>,
-    compare: &dyn Fn(&Reference) -> Result<Vec<sablier::validate::liggghts::Row>, Error>,
+    compare: &dyn Fn(&Reference) -> Result<Vec<crate::validate::liggghts::Row>, Error>,
 ) -> Result<usize, Error> {
-    use sablier::validate::liggghts;
+    use crate::validate::liggghts;
     let reference_path = PathBuf::from(format!("reference-data/liggghts/{family}.csv"));
     let stored = match std::fs::read_to_string(&reference_path) {
         Ok(t) => liggghts::read_reference(&t),
@@ -188,7 +188,7 @@ fn validate_family(
         drifted = drift > 0 && !store;
         if store {
             let mut csv = format!(
-                "# LIGGGHTS results ({family}) for sablier's harness (src/validate/liggghts.rs)\n# {version}\n"
+                "# LIGGGHTS results ({family}) for sablier's harness (validation/src/liggghts.rs)\n# {version}\n"
             );
             csv.push_str(&format!(
                 "# command: sablier validate liggghts {family} --live --store ({})\n# date: {}\ncase,quantity,value\n",
@@ -213,7 +213,7 @@ fn validate_family(
                 let decks = Path::new("reference-data/liggghts/hopper");
                 std::fs::create_dir_all(decks)
                     .map_err(|e| Error::Io { path: decks.display().to_string(), source: e })?;
-                for c in sablier::validate::hopper::hopper_cases() {
+                for c in crate::validate::hopper::hopper_cases() {
                     let from = Path::new("validation/scratch/hopper").join(&c.name).join("in.case");
                     let to = decks.join(format!("{}.in", c.name));
                     std::fs::copy(&from, &to).map_err(|e| Error::Io { path: from.display().to_string(), source: e })?;

@@ -19,7 +19,8 @@ use crate::{Error, Particles};
 use std::io::Write;
 use std::path::Path;
 
-pub(crate) fn io_err(path: &Path, source: std::io::Error) -> Error {
+/// The error for a failed read or write of `path`, naming the file.
+pub fn io_err(path: &Path, source: std::io::Error) -> Error {
     Error::Io { path: path.display().to_string(), source }
 }
 

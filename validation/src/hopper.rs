@@ -29,13 +29,13 @@
 //! Over 800 lines, and in the library: issue 21 (items 3 and 4) splits the harness and moves it above
 //! the engine; not yet done.
 
-use crate::contact::LiggghtsHertzHistory;
-use crate::measure::fit;
-use crate::measure::profiles::{ProfilePoint, Profiles};
-use crate::measure::wallpath::WallPath;
-use crate::run::Run;
-use crate::scene::{Container, Scene};
-use crate::{Error, Particles, Vec3, World};
+use sablier::contact::LiggghtsHertzHistory;
+use sablier::measure::fit;
+use sablier::measure::profiles::{ProfilePoint, Profiles};
+use sablier::measure::wallpath::WallPath;
+use sablier::run::Run;
+use sablier::scene::{Container, Scene};
+use sablier::{Error, Particles, Vec3, World};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -64,6 +64,7 @@ pub const T99_4DOF: f64 = 4.604;
 /// jointly (two-sided α = 0.01/13 per row): t = 9.219 with 4 degrees of freedom. A test that asserts
 /// every row of a case at once uses this bound; the table's per-row verdicts use [`T99_4DOF`]
 /// (so about 1 row in 100 is expected outside by chance).
+#[cfg_attr(not(test), allow(dead_code))] // the tests assert the rows jointly, the CLI row by row
 pub const T99_4DOF_FAMILY13: f64 = 9.219;
 /// Discharge time after the opening excluded from the rate and the profiles (s).
 pub const TRANSIENT: f64 = 0.3;
@@ -344,7 +345,7 @@ pub fn hopper_input(c: &HopperCase, scene: &Scene, dt: f64) -> String {
     let k = scene.container();
     let every = steps(FRAME, dt);
     let mut x = String::new();
-    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::hopper)", c.name);
+    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by crate::validate::hopper)", c.name);
     x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
     x += "read_data data.case\n";
     let _ = writeln!(x, "neighbor {:e} bin\nneigh_modify delay 0", scene.skin());
@@ -574,11 +575,11 @@ pub fn quantities(c: &HopperCase, rec: &HopperRecord) -> Result<HopperQuantities
         for i in 0..last.id.len() {
             p.push_sphere(last.position[i], Vec3::zeros(), Vec3::zeros(), last.radius[i], density)?;
         }
-        let whole = crate::measure::discharge::packing_fraction(&p, density, z0, z1, |z| k.radius_at(z));
+        let whole = sablier::measure::discharge::packing_fraction(&p, density, z0, z1, |z| k.radius_at(z));
         let slices: Vec<f64> = (0..4)
             .filter_map(|s| {
                 let h = (z1 - z0) / 4.0;
-                crate::measure::discharge::packing_fraction(
+                sablier::measure::discharge::packing_fraction(
                     &p,
                     density,
                     z0 + s as f64 * h,
@@ -909,7 +910,7 @@ pub fn compare_run_time(
 /// Our side of a case for the comparison: the main run and the shifted settling realisations, on
 /// one thread (as LIGGGHTS runs); the main run's quantities first.
 pub fn sablier_side(c: &HopperCase, with_discharge: bool) -> Result<Vec<HopperQuantities>, Error> {
-    crate::sched::pool(1)?.install(|| {
+    sablier::sched::pool(1)?.install(|| {
         let main = if with_discharge { run_sablier_hopper(c)? } else { run_sablier_settling_realisation(c, 0.0)? };
         let mut out = vec![quantities(c, &main)?];
         for k in 1..REALISATIONS {

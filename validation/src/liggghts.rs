@@ -10,10 +10,10 @@
 //! `zplane` wall), head-on and oblique, with spin; compared: the velocities and angular velocities
 //! after the collision and the contact duration.
 
-use crate::contact::LiggghtsHertzHistory;
-use crate::integrate::Integrator;
-use crate::walls::{Wall, WallShape};
-use crate::{Error, Particles, Vec3, World};
+use sablier::contact::LiggghtsHertzHistory;
+use sablier::integrate::Integrator;
+use sablier::walls::{Wall, WallShape};
+use sablier::{Error, Particles, Vec3, World};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -176,7 +176,7 @@ pub fn collision_data(c: &CollisionCase) -> String {
 /// after every step to `gap.txt` (for the duration).
 pub fn collision_input(c: &CollisionCase) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::liggghts)", c.name);
+    let _ = writeln!(s, "# sablier LIGGGHTS harness, case {} (written by crate::validate::liggghts)", c.name);
     s += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
     s += "read_data data.case\n";
     s += "neighbor 0.002 bin\nneigh_modify delay 0\n";
@@ -341,11 +341,11 @@ pub fn run_sablier(c: &CollisionCase) -> Result<CollisionResult, Error> {
 /// The stored LIGGGHTS results: `case,quantity,value` rows after `#` provenance lines (rows
 /// without a number in their third field are left out).
 pub fn read_reference(text: &str) -> Vec<(String, String, f64)> {
-    let Ok(table) = crate::io::table::Table::parse(text, "the LIGGGHTS reference") else { return Vec::new() };
+    let Ok(table) = sablier::io::table::Table::parse(text, "the LIGGGHTS reference") else { return Vec::new() };
     table
         .rows
         .iter()
-        .filter_map(|r| Some((r.first()?.clone(), r.get(1)?.clone(), crate::io::table::Table::number(r, 2)?)))
+        .filter_map(|r| Some((r.first()?.clone(), r.get(1)?.clone(), sablier::io::table::Table::number(r, 2)?)))
         .collect()
 }
 
@@ -522,7 +522,7 @@ pub fn plane_stl() -> String {
 pub fn incline_input(c: &InclineCase) -> String {
     let (s, co) = c.theta_deg.to_radians().sin_cos();
     let mut x = String::new();
-    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::liggghts)", c.name);
+    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by crate::validate::liggghts)", c.name);
     x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
     x += "read_data data.case\nneighbor 0.002 bin\nneigh_modify delay 0\n";
     x += "fix m1 all property/global youngsModulus peratomtype 1.485e8\n";

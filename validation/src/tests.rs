@@ -1,7 +1,7 @@
 //! Our engine against the stored LIGGGHTS 3.8 results (reference-data/liggghts/), without LIGGGHTS
 //! installed. `sablier validate liggghts collisions --live` re-runs LIGGGHTS for the same cases.
 
-use sablier::validate::liggghts;
+use super::liggghts;
 
 /// Binary collisions (sphere-sphere and sphere-plane, head-on and oblique, with spin, sticking and
 /// sliding): final velocities, angular velocities and contact duration. Both codes integrate the
@@ -17,7 +17,7 @@ fn binary_collisions_match_liggghts() {
     let mut compared = 0;
     for c in &cases {
         let ours = liggghts::run_sablier(c).unwrap();
-        let rows = liggghts::compare(c, &ours, &reference, sablier::validate::COLLISION_TOLERANCE);
+        let rows = liggghts::compare(c, &ours, &reference, crate::validate::COLLISION_TOLERANCE);
         assert_eq!(rows.len(), 13, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
@@ -46,7 +46,7 @@ fn incline_matches_liggghts_mesh() {
     let reference = liggghts::read_reference(&text);
     for c in liggghts::incline_cases() {
         let ours = liggghts::run_sablier_incline(&c).unwrap();
-        let rows = liggghts::compare_incline(&c, &ours, &reference, sablier::validate::INCLINE_TOLERANCE);
+        let rows = liggghts::compare_incline(&c, &ours, &reference, crate::validate::INCLINE_TOLERANCE);
         assert_eq!(rows.len(), 90, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
@@ -67,7 +67,7 @@ fn incline_matches_liggghts_mesh() {
 /// (LIGGGHTS' from its stored series of remaining grains).
 #[test]
 fn hopper_settling_and_short_discharge_match_liggghts() {
-    use sablier::validate::hopper;
+    use crate::validate::hopper;
     let text = std::fs::read_to_string("reference-data/liggghts/hopper.csv").unwrap();
     assert!(text.contains("LIGGGHTS-PUBLIC 3.8"), "provenance header names the LIGGGHTS version");
     let reference = liggghts::read_reference(&text);
@@ -123,13 +123,13 @@ fn hopper_settling_and_short_discharge_match_liggghts() {
 /// which Gear-5's higher derivatives do not follow), asserted below a fifth of the bound.
 #[test]
 fn clump_drops_match_liggghts_multisphere() {
-    use sablier::validate::clumps;
+    use crate::validate::clumps;
     let text = std::fs::read_to_string("reference-data/liggghts/clumps.csv").unwrap();
     assert!(text.contains("LIGGGHTS-PUBLIC 3.8"), "provenance header names the LIGGGHTS version");
     let reference = liggghts::read_reference(&text);
     for c in clumps::clump_drop_cases() {
         let ours = clumps::run_sablier_clump(&c, &reference, c.dt).unwrap();
-        let rows = clumps::compare_clump(&c, &ours, &reference, sablier::validate::CLUMP_TOLERANCE);
+        let rows = clumps::compare_clump(&c, &ours, &reference, crate::validate::CLUMP_TOLERANCE);
         assert_eq!(rows.len(), 90, "{}: every sample has a reference value", c.name);
         let worst = rows.iter().map(|r| r.difference).fold(0.0, f64::max);
         // Our own error: dt against dt/4, measured on the same scales.
@@ -140,7 +140,7 @@ fn clump_drops_match_liggghts_multisphere() {
             .cloned()
             .chain(fine.iter().map(|(q, v)| (c.name.clone(), q.clone(), *v)))
             .collect();
-        let own = clumps::compare_clump(&c, &ours, &as_reference, sablier::validate::CLUMP_TOLERANCE)
+        let own = clumps::compare_clump(&c, &ours, &as_reference, crate::validate::CLUMP_TOLERANCE)
             .iter()
             .map(|r| r.difference)
             .fold(0.0, f64::max);
@@ -160,7 +160,7 @@ fn clump_drops_match_liggghts_multisphere() {
 /// (t = 10.80, Bonferroni at 99 %), the per-row verdicts (t = 4.604) printed.
 #[test]
 fn dimer_packing_matches_liggghts_multisphere_statistically() {
-    use sablier::validate::{clumps, hopper};
+    use crate::validate::{clumps, hopper};
     let text = std::fs::read_to_string("reference-data/liggghts/clumps.csv").unwrap();
     let reference = liggghts::read_reference(&text);
     let c = clumps::clump_pack_case();

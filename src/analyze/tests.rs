@@ -3,7 +3,7 @@
 //! the digits shown, so that any change in an analysis shows up in review; the analyses themselves
 //! are checked against synthetic data with known answers in their unit tests.
 
-use sablier::analyze::{Options, analyze};
+use super::{Options, analyze};
 
 fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
     std::fs::create_dir_all(to).unwrap();
@@ -36,7 +36,7 @@ fn analyze_small_stored_run() {
     ] {
         assert!(run.join("analysis").join(f).exists(), "missing {f}");
     }
-    if sablier::analyze::plots::font_available() {
+    if crate::analyze::plots::font_available() {
         for f in ["velocity_field.png", "profiles.svg", "i_lmf.png", "alpha.png", "force_pdf.png", "discharge.png"] {
             assert!(run.join("analysis").join(f).exists(), "missing {f}");
         }
@@ -78,7 +78,7 @@ fn factor_table_of_the_small_stored_run() {
     let s = analyze(&run, &Options::default()).unwrap();
     let o = Options::default();
     let rows =
-        sablier::analyze::factors::factors(&run, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)
+        crate::analyze::factors::factors(&run, &[2.0, f64::INFINITY], o.profile_window, o.profile_step, o.field_cell)
             .unwrap();
     assert_eq!(rows.len(), 4);
     assert!(run.join("analysis").join("factors.csv").exists());

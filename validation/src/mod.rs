@@ -23,3 +23,6 @@ pub const INCLINE_TOLERANCE: f64 = 1e-6;
 /// our own time-step error (dt against dt/4) 1.0e-4 and 2.0e-4; 2e-3 is about 3× the measured
 /// difference (docs/validation.md, "Clump drops").
 pub const CLUMP_TOLERANCE: f64 = 2e-3;
+
+#[cfg(test)]
+mod tests;

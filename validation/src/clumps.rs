@@ -1,7 +1,7 @@
 //! Case family 6, **clump drops**: one rigid clump (a tilted dimer, a spinning trimer) falls onto a
 //! plane under gravity, bounces and rolls, in LIGGGHTS (`fix particletemplate/multisphere`,
 //! `fix insert/pack` with `orientation template`, `fix multisphere`, a `primitive zplane` wall) and
-//! in sablier ([`crate::clump::Clumps`], Gear-5), both with the `hertz tangential history` law.
+//! in sablier ([`sablier::clump::Clumps`], Gear-5), both with the `hertz tangential history` law.
 //!
 //! LIGGGHTS places the clump at a random point of a small insertion box, so its state after the
 //! first step (read from a full-precision dump: the centre of mass as the mass-weighted mean of the
@@ -12,12 +12,12 @@
 //! `use_density`), so its Monte Carlo estimate does not enter.
 
 use super::liggghts::{Basis, Row, dump_frames, invoke_liggghts};
-use crate::clump::{ClumpTemplate, Clumps};
-use crate::contact::LiggghtsHertzHistory;
-use crate::integrate::{GearCoefficients, Integrator};
-use crate::walls::{Wall, WallShape};
-use crate::{Error, Particles, Vec3, World};
 use nalgebra::{Matrix3, UnitQuaternion};
+use sablier::clump::{ClumpTemplate, Clumps};
+use sablier::contact::LiggghtsHertzHistory;
+use sablier::integrate::{GearCoefficients, Integrator};
+use sablier::walls::{Wall, WallShape};
+use sablier::{Error, Particles, Vec3, World};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -100,7 +100,7 @@ pub fn clump_drop_input(c: &ClumpDropCase) -> Result<String, Error> {
     let (mass, i) = inertia_tensor(c)?;
     let t = &c.template;
     let mut x = String::new();
-    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::clumps)", c.name);
+    let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by crate::validate::clumps)", c.name);
     x += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
     x += "region domain block -0.2 0.2 -0.2 0.2 -0.01 0.1 units box\ncreate_box 1 domain\n";
     x += "neighbor 0.002 bin\nneigh_modify delay 0\n";
@@ -404,7 +404,7 @@ pub fn clump_pack_input(c: &ClumpPackCase) -> Result<String, Error> {
         } else if line.starts_with("region domain") {
             x += "region domain block -0.04 0.04 -0.04 0.04 -0.01 0.3 units box\n";
         } else if line.starts_with("# sablier") {
-            let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by sablier::validate::clumps)", c.name);
+            let _ = writeln!(x, "# sablier LIGGGHTS harness, case {} (written by crate::validate::clumps)", c.name);
         } else {
             x += line;
             x += "\n";
@@ -530,6 +530,7 @@ pub fn run_sablier_pack(
 
 /// Two-sided 99 % Student factor for 4 degrees of freedom taken jointly over the packing's 24 rows
 /// (Bonferroni: the quantile 1 − 0.01/48 of t₄, whose CDF is 1/2 + t (t² + 6) / (2 (t² + 4)^{3/2})).
+#[cfg_attr(not(test), allow(dead_code))] // the tests assert the rows jointly, the CLI row by row
 pub const T99_4DOF_FAMILY24: f64 = 10.80;
 
 /// Shifts (m) of our realisations of the packing: the spread of chaotic runs from one start.
