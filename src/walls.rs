@@ -1,8 +1,10 @@
 //! Static walls: plane, disc, cone frustum, the orifice edge (a virtual grain), vertical cylinder.
 //!
-//! Each wall primitive answers two pure queries: [`WallShape::contact`] (overlap and normal of a
+//! Each wall primitive answers two queries: [`WallShape::contact`] (overlap and normal of a
 //! sphere touching it) and [`WallShape::gap`] (a lower bound on the surface-to-wall distance, for
-//! the wall candidate lists). Coordinates follow the thesis (Fig. 11): the cone vertex is the
+//! the wall candidate lists), through the pure sphere-wall functions of
+//! [`crate::contact::geometry::wall`], which the pair sweep, the walls' force pass and the tests
+//! share. Coordinates follow the thesis (Fig. 11): the cone vertex is the
 //! origin, the z axis is the hopper axis, gravity points along −z.
 //!
 //! Grain-wall contacts use the grain-grain laws with `R_eff = R` and `m_eff = m` (thesis 4.2.3),
@@ -10,18 +12,9 @@
 //! `R_eff = R R_G / (R + R_G)` there.
 
 use crate::Vec3;
+pub use crate::contact::geometry::wall::WallContact;
+use crate::contact::geometry::wall::{Cone, Cylinder, Disc, Edge, Plane};
 use serde::{Deserialize, Serialize};
-
-/// The geometry of one grain-wall contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WallContact {
-    /// Unit normal from the grain centre towards the wall.
-    pub normal: Vec3,
-    /// Overlap `ξ > 0` (m).
-    pub overlap: f64,
-    /// Effective radius of the contact (m).
-    pub r_eff: f64,
-}
 
 /// A wall primitive.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -98,13 +91,6 @@ impl Wall {
     }
 }
 
-/// Horizontal unit vector from the z axis towards `p`, and the horizontal distance (m).
-#[inline]
-fn radial(p: &Vec3) -> (Vec3, f64) {
-    let r = (p.x * p.x + p.y * p.y).sqrt();
-    if r > 0.0 { (Vec3::new(p.x / r, p.y / r, 0.0), r) } else { (Vec3::new(1.0, 0.0, 0.0), 0.0) }
-}
-
 impl WallShape {
     /// The conical hopper of the thesis: a cone frustum of angle `theta` (rad) and orifice
     /// diameter `orifice_diameter` (m) up to `top_radius` (m), its orifice edge as a virtual grain of
@@ -148,56 +134,15 @@ impl WallShape {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PreparedShape {
     /// [`WallShape::Plane`].
-    Plane {
-        /// A point of the plane (m).
-        point: Vec3,
-        /// Unit normal, towards the grains.
-        normal: Vec3,
-    },
+    Plane(Plane),
     /// [`WallShape::Disc`].
-    Disc {
-        /// Height (m).
-        z: f64,
-        /// Radius (m).
-        radius: f64,
-    },
-    /// [`WallShape::Cone`]: `sin Θ`, `cos Θ` and the range of the foot along the wall line
-    /// `[r_o / cos Θ, r_top / cos Θ]` (m).
-    Cone {
-        /// sin Θ.
-        sin: f64,
-        /// cos Θ.
-        cos: f64,
-        /// Foot of the orifice rim along the wall line (m).
-        t_min: f64,
-        /// Foot of the top rim along the wall line (m).
-        t_max: f64,
-    },
-    /// [`WallShape::OrificeEdge`]: `sin Θ`, `cos Θ`, the foot of the rim `r_o / cos Θ` (m) and
-    /// the centre of the virtual grain (radial `rc`, height `zc`, m).
-    OrificeEdge {
-        /// sin Θ.
-        sin: f64,
-        /// cos Θ.
-        cos: f64,
-        /// Foot of the orifice rim along the wall line (m).
-        t_rim: f64,
-        /// Distance of the virtual grain's centre from the axis (m).
-        rc: f64,
-        /// Height of the virtual grain's centre (m).
-        zc: f64,
-        /// Radius of the virtual grain (m).
-        edge_radius: f64,
-    },
+    Disc(Disc),
+    /// [`WallShape::Cone`].
+    Cone(Cone),
+    /// [`WallShape::OrificeEdge`].
+    OrificeEdge(Edge),
     /// [`WallShape::Cylinder`].
-    Cylinder {
-        /// Radius (m).
-        radius: f64,
-        /// Lower end (m).
-        z_min: f64,
-        /// Upper end (m).
-        z_max: f64,
-    },
+    Cylinder(Cylinder),
 }
 
 impl PreparedShape {
@@ -209,77 +154,36 @@ impl PreparedShape {
     /// Prepare `shape`.
     pub fn new(shape: &WallShape) -> Self {
         match *shape {
-            WallShape::Plane { point, normal } => PreparedShape::Plane { point, normal },
-            WallShape::Disc { z, radius } => PreparedShape::Disc { z, radius },
+            WallShape::Plane { point, normal } => PreparedShape::Plane(Plane { point, normal }),
+            WallShape::Disc { z, radius } => PreparedShape::Disc(Disc { z, radius }),
             WallShape::Cone { theta, orifice_radius, top_radius } => {
                 let (sin, cos) = theta.sin_cos();
-                PreparedShape::Cone { sin, cos, t_min: orifice_radius / cos, t_max: top_radius / cos }
+                PreparedShape::Cone(Cone { sin, cos, t_min: orifice_radius / cos, t_max: top_radius / cos })
             }
             WallShape::OrificeEdge { theta, orifice_radius, edge_radius } => {
                 let (sin, cos) = theta.sin_cos();
-                PreparedShape::OrificeEdge {
+                PreparedShape::OrificeEdge(Edge {
                     sin,
                     cos,
                     t_rim: orifice_radius / cos,
                     rc: orifice_radius + edge_radius * sin,
                     zc: orifice_radius * theta.tan() - edge_radius * cos,
-                    edge_radius,
-                }
+                    radius: edge_radius,
+                })
             }
-            WallShape::Cylinder { radius, z_min, z_max } => PreparedShape::Cylinder { radius, z_min, z_max },
+            WallShape::Cylinder { radius, z_min, z_max } => PreparedShape::Cylinder(Cylinder { radius, z_min, z_max }),
         }
     }
 
     /// The contact of a sphere of `radius` (m) centred at `c` (m) with this wall, if they overlap.
     #[inline]
     pub fn contact(&self, c: &Vec3, radius: f64) -> Option<WallContact> {
-        match *self {
-            PreparedShape::Plane { point, normal } => {
-                let s = (c - point).dot(&normal);
-                (s < radius && s > -radius).then(|| WallContact { normal: -normal, overlap: radius - s, r_eff: radius })
-            }
-            PreparedShape::Disc { z, radius: rd } => {
-                let s = c.z - z;
-                (s < radius && s > -radius && c.x * c.x + c.y * c.y < rd * rd).then(|| WallContact {
-                    normal: -Vec3::z(),
-                    overlap: radius - s,
-                    r_eff: radius,
-                })
-            }
-            PreparedShape::Cone { sin, cos, t_min, t_max } => {
-                let (er, r) = radial(c);
-                // Signed distance from the wall line (positive inside) and position of the foot along it.
-                let s = -r * sin + c.z * cos;
-                let t = r * cos + c.z * sin;
-                // No far side beyond one radius, as for a plane: a grain pushed through is not pulled back.
-                if s >= radius || s <= -radius || t < t_min || t > t_max {
-                    return None;
-                }
-                Some(WallContact { normal: er * sin - Vec3::z() * cos, overlap: radius - s, r_eff: radius })
-            }
-            PreparedShape::OrificeEdge { sin, cos, t_rim, rc, zc, edge_radius } => {
-                let (er, r) = radial(c);
-                if r * cos + c.z * sin >= t_rim {
-                    return None;
-                }
-                let d = Vec3::new(rc - r, 0.0, zc - c.z);
-                let dist = (d.x * d.x + d.z * d.z).sqrt();
-                let overlap = radius + edge_radius - dist;
-                (overlap > 0.0 && dist > 0.0).then(|| WallContact {
-                    normal: (er * d.x + Vec3::z() * d.z) / dist,
-                    overlap,
-                    r_eff: radius * edge_radius / (radius + edge_radius),
-                })
-            }
-            PreparedShape::Cylinder { radius: rc, z_min, z_max } => {
-                let (er, r) = radial(c);
-                let s = rc - r;
-                (s < radius && s > -radius && c.z >= z_min && c.z <= z_max).then_some(WallContact {
-                    normal: er,
-                    overlap: radius - s,
-                    r_eff: radius,
-                })
-            }
+        match self {
+            PreparedShape::Plane(w) => w.contact(c, radius),
+            PreparedShape::Disc(w) => w.contact(c, radius),
+            PreparedShape::Cone(w) => w.contact(c, radius),
+            PreparedShape::OrificeEdge(w) => w.contact(c, radius),
+            PreparedShape::Cylinder(w) => w.contact(c, radius),
         }
     }
 
@@ -289,68 +193,23 @@ impl PreparedShape {
     /// edge it turns about the virtual grain's centre, which also follows the azimuth. Used by the
     /// spring of thesis Fig. 9 ([`crate::contact::SpringReference::ContactPoint`]).
     pub fn normal_rate(&self, c: &Vec3, v: &Vec3, normal: &Vec3) -> Vec3 {
-        let (er, r) = radial(c);
-        // The rate of the radial unit vector, (v·e_φ / r) e_φ; zero on the axis (no azimuth there).
-        let er_rate = || {
-            let ephi = Vec3::new(-er.y, er.x, 0.0);
-            if r > 0.0 { ephi * (v.dot(&ephi) / r) } else { Vec3::zeros() }
-        };
-        match *self {
-            PreparedShape::Plane { .. } | PreparedShape::Disc { .. } => Vec3::zeros(),
-            PreparedShape::Cone { sin, .. } => er_rate() * sin,
-            PreparedShape::Cylinder { .. } => er_rate(),
-            PreparedShape::OrificeEdge { rc, zc, .. } => {
-                let dist = ((rc - r).powi(2) + (zc - c.z).powi(2)).sqrt();
-                let w = er_rate() * rc - v;
-                (w - normal * normal.dot(&w)) / dist
-            }
+        match self {
+            PreparedShape::Plane(_) | PreparedShape::Disc(_) => Vec3::zeros(),
+            PreparedShape::Cone(w) => w.normal_rate(c, v),
+            PreparedShape::Cylinder(w) => w.normal_rate(c, v),
+            PreparedShape::OrificeEdge(w) => w.normal_rate(c, v, normal),
         }
     }
 
     /// A lower bound on the distance from the surface of a sphere of `radius` (m) centred at `c`
     /// to this wall (m); negative when they overlap. Used to build the wall candidate lists.
     pub fn gap(&self, c: &Vec3, radius: f64) -> f64 {
-        match *self {
-            PreparedShape::Plane { point, normal } => {
-                let s = (c - point).dot(&normal);
-                if s < -radius { f64::INFINITY } else { s - radius }
-            }
-            PreparedShape::Disc { z, radius: rd } => {
-                let s = c.z - z;
-                if s < -radius {
-                    return f64::INFINITY;
-                }
-                // Beyond the rim, the distance to the rim circle (the disc acts on centres within it).
-                let (_, r) = radial(c);
-                if r < rd { s - radius } else { ((r - rd).powi(2) + s * s).sqrt() - radius }
-            }
-            PreparedShape::Cone { sin, cos, t_min, t_max } => {
-                let (_, r) = radial(c);
-                let s = -r * sin + c.z * cos;
-                let t = r * cos + c.z * sin;
-                let t_clamped = t.clamp(t_min, t_max);
-                if t == t_clamped {
-                    // Beside the frustum: the signed distance (negative for a grain pushed through).
-                    s - radius
-                } else {
-                    (s * s + (t - t_clamped).powi(2)).sqrt() - radius
-                }
-            }
-            PreparedShape::OrificeEdge { rc, zc, edge_radius, .. } => {
-                let (_, r) = radial(c);
-                ((rc - r).powi(2) + (zc - c.z).powi(2)).sqrt() - edge_radius - radius
-            }
-            PreparedShape::Cylinder { radius: rc, z_min, z_max } => {
-                let (_, r) = radial(c);
-                let dz = if c.z < z_min {
-                    z_min - c.z
-                } else if c.z > z_max {
-                    c.z - z_max
-                } else {
-                    0.0
-                };
-                ((rc - r).powi(2) + dz * dz).sqrt() - radius
-            }
+        match self {
+            PreparedShape::Plane(w) => w.gap(c, radius),
+            PreparedShape::Disc(w) => w.gap(c, radius),
+            PreparedShape::Cone(w) => w.gap(c, radius),
+            PreparedShape::OrificeEdge(w) => w.gap(c, radius),
+            PreparedShape::Cylinder(w) => w.gap(c, radius),
         }
     }
 }

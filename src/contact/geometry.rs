@@ -1,12 +1,16 @@
-//! Contact geometry: where two spheres touch, and how fast their surfaces move there, as pure
-//! functions over lanes ([`super::lanes`]) shared by the pair sweep (four pairs at a time), the
-//! grain-wall contacts and the tests (one `f64` lane). The wall shapes' own queries (the contact
-//! point and normal on a plane, cone, cylinder or the orifice edge) are
-//! [`crate::walls::PreparedShape::contact`]; the kinematics at the contact point are
-//! [`relative_kinematics`] for both.
+//! Contact geometry: where two bodies touch, and how fast their surfaces move there, as pure
+//! functions shared by the pair sweep, the grain-wall contacts and the tests.
+//!
+//! - sphere-sphere, over lanes ([`super::lanes`]): the pair sweep runs four pairs at a time, the
+//!   tests one `f64` lane ([`sphere_sphere`], [`touching`]);
+//! - sphere-wall ([`wall`]): plane, disc, cone frustum, the orifice edge and the cylinder, each a
+//!   prepared shape with its `contact`, `gap` and `normal_rate`;
+//! - the kinematics at the contact point, for both: [`relative_kinematics`].
 //!
 //! The contact point lies at `a_i = R_i − ξ/2` from `i` and `a_j = R_j − ξ/2` from `j`, so that
 //! `a_i + a_j` equals the centre distance and the torques conserve angular momentum exactly.
+
+pub mod wall;
 
 use super::lanes::{Lane, LaneGeometry, V3};
 use crate::Vec3;
