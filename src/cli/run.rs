@@ -202,9 +202,20 @@ fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: 
         return Ok(code);
     }
     bar.finish_and_clear();
-    writer.tables(&run)?;
     let elapsed = start.elapsed().as_secs_f64();
     let steps = (run.world.step_count - start_step) as f64;
+    let text = finish(&run, &mut writer, elapsed, steps)?;
+    print!("{text}");
+    append_log(&dir, &text);
+    Ok(0)
+}
+
+/// The end of a finished run: the tables written, the summary (counts, rates against Beverloo, the
+/// run's speed over `steps` steps in `elapsed` s of wall time) written to summary.csv and returned
+/// as the text for the terminal and run.log.
+fn finish<L: SceneLaw>(run: &Run<L>, writer: &mut RunWriter, elapsed: f64, steps: f64) -> Result<String, Error> {
+    let dir = writer.dir.clone();
+    writer.tables(run)?;
     let n = run.world.particles.len() as f64;
     let beverloo = run.beverloo();
     let mut rows: Vec<(&str, f64, &str)> = vec![
@@ -257,7 +268,5 @@ fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: 
         steps * n / elapsed,
         dir.display()
     );
-    print!("{text}");
-    append_log(&dir, &text);
-    Ok(0)
+    Ok(text)
 }
