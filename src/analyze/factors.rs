@@ -22,11 +22,11 @@
 use super::window::{Entry, free_surface_crop, steady_snapshots, vectors};
 use sablier::Error;
 use sablier::io::snapshot;
+use sablier::io::table::CsvTable;
 use sablier::measure::fit;
 use sablier::measure::profiles::Profiles;
 use sablier::measure::wallpath::WallPath;
 use sablier::scene::Scene;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// A placement of the centre and wall windows (m), for grains of mean radius `r` (m).
@@ -288,24 +288,30 @@ pub fn factors(dir: &Path, spans: &[f64], window: f64, step: f64, cell: f64) -> 
     sablier::io::write_atomic(&out.join("factors.csv"), table(&rows).as_bytes())?;
     // I_LMF(ρ) of each placement over the whole window (the last set of each variant).
     let whole: Vec<&(f64, f64, Variant, Profiles)> = sets.iter().rev().take(vars.len()).rev().collect();
-    let mut s = String::from("rho_m");
+    let mut header = vec!["rho_m".to_string()];
     for (_, _, v, _) in &whole {
-        let _ = write!(s, ",v_c_{0}_m_s,v_w_{0}_m_s,i_lmf_{0},i_lmf_err_{0}", v.name);
+        let n = v.name;
+        header.extend([format!("v_c_{n}_m_s"), format!("v_w_{n}_m_s"), format!("i_lmf_{n}"), format!("i_lmf_err_{n}")]);
     }
-    s.push('\n');
+    let mut s = CsvTable::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     let points: Vec<Vec<sablier::measure::profiles::ProfilePoint>> = whole.iter().map(|w| w.3.points()).collect();
     for k in 0..points[0].len() {
         let rho = points[0][k].rho;
         if rho < fit.0 || rho > fit.2 {
             continue;
         }
-        let _ = write!(s, "{rho:.4}");
+        let mut row = vec![format!("{rho:.4}")];
         for p in &points {
-            let _ = write!(s, ",{:.5e},{:.5e},{:.5},{:.5}", p[k].v_c, p[k].v_w, p[k].i_lmf, p[k].i_lmf_err);
+            row.extend([
+                format!("{:.5e}", p[k].v_c),
+                format!("{:.5e}", p[k].v_w),
+                format!("{:.5}", p[k].i_lmf),
+                format!("{:.5}", p[k].i_lmf_err),
+            ]);
         }
-        s.push('\n');
+        s.row(row);
     }
-    sablier::io::write_atomic(&out.join("factors_profiles.csv"), s.as_bytes())?;
+    sablier::io::write_atomic(&out.join("factors_profiles.csv"), s.finish().as_bytes())?;
     Ok(rows)
 }
 
@@ -319,17 +325,43 @@ pub fn factors_default(dir: &Path, span: f64) -> Result<Vec<Row>, Error> {
 
 /// The rows as CSV (values and errors in adjacent columns).
 pub fn table(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "variant,t_from_s,t_to_s,snapshots,rho_lo_m,rho_mid_m,rho_hi_m,i_lmf_lower,i_lmf_lower_err,i_lmf_upper,\
-         i_lmf_upper_err,i_mf_rho_grains,i_mf_rho_grains_err,i_mf_rho_windows,i_mf_rho_windows_err,i_mf_height,\
-         i_mf_height_err,i_mf_mean_lmf,i_mf_mean_lmf_err,n_c,n_c_err,n_w,n_w_err,rate_kg_s,rate_kg_s_err\n",
-    );
+    let mut s = CsvTable::new(&[
+        "variant",
+        "t_from_s",
+        "t_to_s",
+        "snapshots",
+        "rho_lo_m",
+        "rho_mid_m",
+        "rho_hi_m",
+        "i_lmf_lower",
+        "i_lmf_lower_err",
+        "i_lmf_upper",
+        "i_lmf_upper_err",
+        "i_mf_rho_grains",
+        "i_mf_rho_grains_err",
+        "i_mf_rho_windows",
+        "i_mf_rho_windows_err",
+        "i_mf_height",
+        "i_mf_height_err",
+        "i_mf_mean_lmf",
+        "i_mf_mean_lmf_err",
+        "n_c",
+        "n_c_err",
+        "n_w",
+        "n_w_err",
+        "rate_kg_s",
+        "rate_kg_s_err",
+    ]);
     for r in rows {
-        let _ = write!(
-            s,
-            "{},{:.4},{:.4},{},{:.4},{:.4},{:.4}",
-            r.variant, r.t_from, r.t_to, r.snapshots, r.rho.0, r.rho.1, r.rho.2
-        );
+        let mut row = vec![
+            r.variant.to_string(),
+            format!("{:.4}", r.t_from),
+            format!("{:.4}", r.t_to),
+            r.snapshots.to_string(),
+            format!("{:.4}", r.rho.0),
+            format!("{:.4}", r.rho.1),
+            format!("{:.4}", r.rho.2),
+        ];
         for v in [
             r.i_lmf_lower,
             r.i_lmf_upper,
@@ -341,11 +373,11 @@ pub fn table(rows: &[Row]) -> String {
             r.n_w,
             r.rate,
         ] {
-            let _ = write!(s, ",{:.4},{:.4}", v.value, v.error);
+            row.extend([format!("{:.4}", v.value), format!("{:.4}", v.error)]);
         }
-        s.push('\n');
+        s.row(row);
     }
-    s
+    s.finish()
 }
 
 #[cfg(test)]

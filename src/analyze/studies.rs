@@ -6,25 +6,30 @@
 //! numbers and its tables; [`super::analyze`] writes them.
 
 use super::{Gathered, Options, fmt};
+use sablier::io::table::CsvTable;
 use sablier::measure::fit::{self, PowerLaw};
 use sablier::measure::pdf::{self, Tail};
 use sablier::measure::profiles::ProfilePoint;
 use sablier::measure::spectrum;
 use sablier::measure::wallforce::AZIMUTHS;
-use std::fmt::Write as _;
 
 /// Thesis 5.1: the mean speed on 2 mm cells (`velocity_field.csv`), cells outside the container left out.
 pub(super) fn velocity_field_csv(g: &Gathered, opt: &Options) -> String {
     let (field, c) = (&g.field, &g.c);
-    let mut s = String::from("r_m,z_m,mean_speed_m_s,log10_speed,samples\n");
+    let mut s = CsvTable::new(&["r_m", "z_m", "mean_speed_m_s", "log10_speed", "samples"]);
     for cell in field.cells() {
         if c.radius_at(cell.z) + opt.field_cell < cell.r && cell.z > c.z_orifice {
             continue; // outside the container
         }
-        let _ =
-            writeln!(s, "{:.4},{:.4},{},{},{}", cell.r, cell.z, fmt(cell.speed), fmt(cell.speed.log10()), cell.samples);
+        s.row([
+            format!("{:.4}", cell.r),
+            format!("{:.4}", cell.z),
+            fmt(cell.speed),
+            fmt(cell.speed.log10()),
+            cell.samples.to_string(),
+        ]);
     }
-    s
+    s.finish()
 }
 
 /// Thesis 5.2: the centre and wall profiles, their power-law fits, I_LMF and I_MF.
@@ -64,24 +69,33 @@ pub(super) fn profiles(g: &Gathered, opt: &Options) -> ProfileStudy {
     let lo = rho0 + 2.0 * r;
     let hi = rho_top.min(z_crop) - opt.profile_window;
     let valid = |rho: f64| rho >= lo && rho <= hi;
-    let mut s = String::from("rho_m,rho_star_m,v_c_m_s,v_c_err_m_s,n_c,v_w_m_s,v_w_err_m_s,n_w,i_lmf,i_lmf_err\n");
+    let mut s = CsvTable::new(&[
+        "rho_m",
+        "rho_star_m",
+        "v_c_m_s",
+        "v_c_err_m_s",
+        "n_c",
+        "v_w_m_s",
+        "v_w_err_m_s",
+        "n_w",
+        "i_lmf",
+        "i_lmf_err",
+    ]);
     for p in &pts {
-        let _ = writeln!(
-            s,
-            "{:.4},{:.4},{},{},{},{},{},{},{},{}",
-            p.rho,
-            p.rho - rho0,
+        s.row([
+            format!("{:.4}", p.rho),
+            format!("{:.4}", p.rho - rho0),
             fmt(p.v_c),
             fmt(p.v_c_err),
-            p.n_c,
+            p.n_c.to_string(),
             fmt(p.v_w),
             fmt(p.v_w_err),
-            p.n_w,
+            p.n_w.to_string(),
             fmt(p.i_lmf),
-            fmt(p.i_lmf_err)
-        );
+            fmt(p.i_lmf_err),
+        ]);
     }
-    let profiles_csv = s;
+    let profiles_csv = s.finish();
     let fitted: Vec<_> = pts.iter().filter(|p| valid(p.rho)).collect();
     let rho: Vec<f64> = fitted.iter().map(|p| p.rho).collect();
     let centre = fit::power_law(&rho, &fitted.iter().map(|p| p.v_c).collect::<Vec<_>>());
@@ -90,14 +104,22 @@ pub(super) fn profiles(g: &Gathered, opt: &Options) -> ProfileStudy {
     let i_lmf_range =
         (ilmf.iter().cloned().fold(f64::INFINITY, f64::min), ilmf.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
     let i_mf = prof.mass_flow_index(lo, hi);
-    let mut s = String::from("profile,exponent,exponent_error,prefactor,r2,rho_min_m,rho_max_m\n");
+    let mut s = CsvTable::new(&["profile", "exponent", "exponent_error", "prefactor", "r2", "rho_min_m", "rho_max_m"]);
     for (name, f) in [("centre", centre), ("wall", wall_fit)] {
         if let Some(f) = f {
-            let _ = writeln!(s, "{name},{},{},{},{},{lo:.4},{hi:.4}", f.exponent, f.exponent_error, f.prefactor, f.r2);
+            s.row([
+                name.to_string(),
+                f.exponent.to_string(),
+                f.exponent_error.to_string(),
+                f.prefactor.to_string(),
+                f.r2.to_string(),
+                format!("{lo:.4}"),
+                format!("{hi:.4}"),
+            ]);
         }
     }
-    let _ = writeln!(s, "# I_MF over rho in [{lo:.4}, {hi:.4}] m: {i_mf:.4}");
-    ProfileStudy { pts, lo, hi, centre, wall_fit, i_lmf_range, i_mf, profiles_csv, fits_csv: s }
+    s.comment(&format!("I_MF over rho in [{lo:.4}, {hi:.4}] m: {i_mf:.4}"));
+    ProfileStudy { pts, lo, hi, centre, wall_fit, i_lmf_range, i_mf, profiles_csv, fits_csv: s.finish() }
 }
 
 /// Thesis 6.1: the spectral exponent α of the normal wall force per bin and azimuth.
@@ -145,42 +167,48 @@ pub(super) fn spectra(g: &Gathered, opt: &Options) -> SpectraStudy {
         })
         .collect();
     let smooth = fit::running_average(&mean_alpha, 5);
-    let mut s = format!("# band {f_lo:.3}-{f_hi:.1} Hz, {} samples every {dt} s\nrho_star_m,rho_over_d,", chosen.len());
-    s += "alpha_theta0,alpha_theta_pi_2,alpha_theta_pi,alpha_theta_3pi_2,alpha_mean,alpha_running5\n";
+    let mut s = CsvTable::with_comments(
+        &format!("band {f_lo:.3}-{f_hi:.1} Hz, {} samples every {dt} s", chosen.len()),
+        &[
+            "rho_star_m",
+            "rho_over_d",
+            "alpha_theta0",
+            "alpha_theta_pi_2",
+            "alpha_theta_pi",
+            "alpha_theta_3pi_2",
+            "alpha_mean",
+            "alpha_running5",
+        ],
+    );
     for j in 0..wf.bins {
         let rs = wf.rho_star(j) + 0.5 * opt.wall_bin;
-        let _ = writeln!(
-            s,
-            "{rs:.4},{:.3},{},{},{},{},{},{}",
-            (rs + rho0) / d,
+        s.row([
+            format!("{rs:.4}"),
+            format!("{:.3}", (rs + rho0) / d),
             fmt(alpha[j][0]),
             fmt(alpha[j][1]),
             fmt(alpha[j][2]),
             fmt(alpha[j][3]),
             fmt(mean_alpha[j]),
-            fmt(smooth[j])
-        );
+            fmt(smooth[j]),
+        ]);
     }
-    let alpha_csv = s;
+    let alpha_csv = s.finish();
     let upper: Vec<f64> = smooth[wf.bins / 2..].iter().copied().filter(|x| x.is_finite()).collect();
     let alpha_plateau = if upper.is_empty() { f64::NAN } else { upper.iter().sum::<f64>() / upper.len() as f64 };
-    let mut s = String::from("time_s");
+    let mut header = vec!["time_s".to_string()];
     for (a, _) in AZIMUTHS.iter().enumerate() {
         for j in 0..wf.bins {
-            let _ = write!(s, ",az{a}_rs{:.3}", wf.rho_star(j));
+            header.push(format!("az{a}_rs{:.3}", wf.rho_star(j)));
         }
     }
-    s.push('\n');
+    let mut s = CsvTable::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     for (k, e) in chosen.iter().enumerate() {
-        let _ = write!(s, "{:.6}", e.time);
-        for az in &wf.series {
-            for b in az {
-                let _ = write!(s, ",{:e}", b[k]);
-            }
-        }
-        s.push('\n');
+        let mut row = vec![format!("{:.6}", e.time)];
+        row.extend(wf.series.iter().flatten().map(|b| format!("{:e}", b[k])));
+        s.row(row);
     }
-    SpectraStudy { f_lo, f_hi, alpha, smooth, alpha_plateau, alpha_csv, series_csv: s }
+    SpectraStudy { f_lo, f_hi, alpha, smooth, alpha_plateau, alpha_csv, series_csv: s.finish() }
 }
 
 /// Thesis 6.2: the distributions of the normal wall force, pooled and per ring, and their tails.
@@ -204,34 +232,41 @@ pub(super) fn force_pdfs(g: &Gathered) -> ForceStudy {
     let wf = &g.wf;
     let all: Vec<f64> = wf.rings.iter().flatten().copied().collect();
     let mean_all = all.iter().sum::<f64>() / all.len().max(1) as f64;
-    let mut pdfs = String::from("ring,rho_star_m,f_over_mean,density\n");
-    let mut rings = String::from(
-        "rho_star_m,contacts,mean_force_N,tail,tail_bins,rss_line,rss_parabola,curvature,f_statistic,decay\n",
-    );
-    let tail_of = |label: String, rs: f64, values: &[f64], pdfs: &mut String, rings: &mut String| -> Tail {
+    let mut pdfs = CsvTable::new(&["ring", "rho_star_m", "f_over_mean", "density"]);
+    let mut rings = CsvTable::new(&[
+        "rho_star_m",
+        "contacts",
+        "mean_force_N",
+        "tail",
+        "tail_bins",
+        "rss_line",
+        "rss_parabola",
+        "curvature",
+        "f_statistic",
+        "decay",
+    ]);
+    let tail_of = |label: String, rs: f64, values: &[f64], pdfs: &mut CsvTable, rings: &mut CsvTable| -> Tail {
         let mean = values.iter().sum::<f64>() / values.len().max(1) as f64;
         let norm: Vec<f64> = values.iter().map(|v| v / mean).collect();
         let (cx, dy, _) = pdf::density(&norm, 0.1, 10.0);
         for (x, y) in cx.iter().zip(&dy) {
             if *y > 0.0 {
-                let _ = writeln!(pdfs, "{label},{rs:.4},{x:.2},{y:e}");
+                pdfs.row([label.clone(), format!("{rs:.4}"), format!("{x:.2}"), format!("{y:e}")]);
             }
         }
         let t = pdf::classify_tail(&norm, 1.5);
-        let _ = writeln!(
-            rings,
-            "{},{},{},{:?},{},{},{},{},{},{}",
+        rings.row([
             if label == "all" { "all".to_string() } else { format!("{rs:.4}") },
-            values.len(),
+            values.len().to_string(),
             fmt(mean),
-            t.tail,
-            t.bins,
+            format!("{:?}", t.tail),
+            t.bins.to_string(),
             fmt(t.rss_line),
             fmt(t.rss_parabola),
             fmt(t.curvature),
             fmt(t.f_statistic),
-            fmt(t.decay)
-        );
+            fmt(t.decay),
+        ]);
         t.tail
     };
     let pooled_tail = tail_of("all".into(), f64::NAN, &all, &mut pdfs, &mut rings);
@@ -242,5 +277,5 @@ pub(super) fn force_pdfs(g: &Gathered) -> ForceStudy {
             verdicts.push((wf.rho_star(j), v));
         }
     }
-    ForceStudy { all, mean_all, pooled_tail, verdicts, pdf_csv: pdfs, rings_csv: rings }
+    ForceStudy { all, mean_all, pooled_tail, verdicts, pdf_csv: pdfs.finish(), rings_csv: rings.finish() }
 }

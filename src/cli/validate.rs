@@ -187,11 +187,9 @@ fn validate_family(
         );
         drifted = drift > 0 && !store;
         if store {
-            let mut csv = format!(
-                "# LIGGGHTS results ({family}) for sablier's harness (validation/src/liggghts.rs)\n# {version}\n"
-            );
-            csv.push_str(&format!(
-                "# command: sablier validate liggghts {family} --live --store ({})\n# date: {}\ncase,quantity,value\n",
+            let provenance = format!(
+                "LIGGGHTS results ({family}) for sablier's harness (validation/src/liggghts.rs)\n{version}\n\
+                 command: sablier validate liggghts {family} --live --store ({})\ndate: {}",
                 if family == "hopper" {
                     "decks: reference-data/liggghts/hopper/*.in; data and STL regenerated in validation/scratch/hopper/*/"
                         .to_string()
@@ -199,10 +197,12 @@ fn validate_family(
                     format!("inputs: validation/scratch/{family}/*/")
                 },
                 super::chrono_free_date()
-            ));
+            );
+            let mut csv = sablier::io::table::CsvTable::with_comments(&provenance, &["case", "quantity", "value"]);
             for (c, q, x) in &fresh {
-                csv.push_str(&format!("{c},{q},{x:.17e}\n"));
+                csv.row([c.as_str(), q.as_str(), format!("{x:.17e}").as_str()]);
             }
+            let csv = csv.finish();
             std::fs::create_dir_all("reference-data/liggghts")
                 .map_err(|e| Error::Io { path: "reference-data/liggghts".into(), source: e })?;
             sablier::io::write_atomic(&reference_path, csv.as_bytes())?;

@@ -35,15 +35,16 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
 
 /// The grains as CSV: `id,x,y,z,vx,vy,vz,wx,wy,wz,radius` (m, m/s, rad/s, m).
 pub fn grains_csv(p: &Particles) -> String {
-    let mut s = String::from("id,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,wz_rad_s,radius_m\n");
+    let mut s = table::CsvTable::new(&[
+        "id", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s", "radius_m",
+    ]);
     for i in 0..p.len() {
         let (x, v, w) = (p.position[i], p.velocity[i], p.omega[i]);
-        s.push_str(&format!(
-            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            p.id[i], x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, p.radius[i]
-        ));
+        let mut row = vec![p.id[i].to_string()];
+        row.extend([x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, p.radius[i]].map(|q| format!("{q:e}")));
+        s.row(row);
     }
-    s
+    s.finish()
 }
 
 /// The grains as a legacy VTK polydata file (ParaView: apply the Glyph filter with the `radius`

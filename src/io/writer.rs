@@ -12,12 +12,12 @@
 //! run.log             what was printed
 //! ```
 
+use super::table::CsvTable;
 use super::{checkpoint, snapshot, vtk, write_atomic};
 use crate::Error;
 use crate::contact::ContactLaw;
 use crate::run::{Due, Phase, Run};
 use crate::walls::WallShape;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Writes the outputs of one run into its folder.
@@ -50,7 +50,7 @@ impl RunWriter {
                 std::fs::create_dir_all(dir.join(sub)).map_err(|e| super::io_err(dir, e))?;
             }
             write_atomic(&dir.join("scene.toml"), run.scene.to_toml().as_bytes())?;
-            let mut walls = String::from("index,name,kind\n");
+            let mut walls = CsvTable::new(&["index", "name", "kind"]);
             for (k, w) in run.world.walls.iter().enumerate() {
                 let kind = match w.shape {
                     WallShape::Plane { .. } => "plane",
@@ -59,9 +59,9 @@ impl RunWriter {
                     WallShape::OrificeEdge { .. } => "orifice_edge",
                     WallShape::Cylinder { .. } => "cylinder",
                 };
-                let _ = writeln!(walls, "{k},{},{kind}", w.name);
+                walls.row([k.to_string().as_str(), &w.name, kind]);
             }
-            write_atomic(&dir.join("walls.csv"), walls.as_bytes())?;
+            write_atomic(&dir.join("walls.csv"), walls.finish().as_bytes())?;
         }
         // The ParaView collection lists the frames on disk up to the run's time.
         let vtk_every = run.scene.output.vtk_interval;
@@ -123,25 +123,23 @@ impl RunWriter {
 
     /// Write the time series and the snapshot index.
     pub fn tables<L: ContactLaw>(&self, run: &Run<L>) -> Result<(), Error> {
-        let mut e = String::from("time_s,kinetic_energy_J,contacts,neighbour_builds,grains,phase\n");
+        let mut e = CsvTable::new(&["time_s", "kinetic_energy_J", "contacts", "neighbour_builds", "grains", "phase"]);
         for r in &run.energy {
-            let _ = writeln!(
-                e,
-                "{:.6},{:e},{},{},{},{}",
-                r.time,
-                r.kinetic_energy,
-                r.contacts,
-                r.builds,
-                r.grains,
-                phase_name(r.phase)
-            );
+            e.row([
+                format!("{:.6}", r.time),
+                format!("{:e}", r.kinetic_energy),
+                r.contacts.to_string(),
+                r.builds.to_string(),
+                r.grains.to_string(),
+                phase_name(r.phase).to_string(),
+            ]);
         }
-        write_atomic(&self.dir.join("energy.csv"), e.as_bytes())?;
-        let mut s = String::from("index,step,time_s,phase\n");
+        write_atomic(&self.dir.join("energy.csv"), e.finish().as_bytes())?;
+        let mut s = CsvTable::new(&["index", "step", "time_s", "phase"]);
         for x in &run.snapshots {
-            let _ = writeln!(s, "{},{},{:.9},{}", x.index, x.step, x.time, phase_name(x.phase));
+            s.row([x.index.to_string(), x.step.to_string(), format!("{:.9}", x.time), phase_name(x.phase).to_string()]);
         }
-        write_atomic(&self.dir.join("snapshots").join("index.csv"), s.as_bytes())?;
+        write_atomic(&self.dir.join("snapshots").join("index.csv"), s.finish().as_bytes())?;
         if let Some(c) = &run.outflow {
             write_atomic(&self.dir.join("discharge.csv"), c.csv(run.world.time).as_bytes())?;
         }
@@ -150,10 +148,10 @@ impl RunWriter {
 
     /// Write `summary.csv` (quantity, value, unit) from `rows`.
     pub fn summary(&self, rows: &[(&str, f64, &str)]) -> Result<(), Error> {
-        let mut s = String::from("quantity,value,unit\n");
+        let mut s = CsvTable::new(&["quantity", "value", "unit"]);
         for (q, v, u) in rows {
-            let _ = writeln!(s, "{q},{v:e},{u}");
+            s.row([q, format!("{v:e}").as_str(), u]);
         }
-        write_atomic(&self.dir.join("summary.csv"), s.as_bytes())
+        write_atomic(&self.dir.join("summary.csv"), s.finish().as_bytes())
     }
 }

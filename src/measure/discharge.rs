@@ -81,19 +81,27 @@ impl OutflowCounter {
     /// The time series as CSV: bin start and end (s), grains, mass (kg), rates (1/s, kg/s), over the
     /// complete bins up to `time` (s).
     pub fn csv(&self, time: f64) -> String {
-        let mut s = String::from("t_start_s,t_end_s,grains,mass_kg,grain_rate_per_s,mass_rate_kg_per_s\n");
+        let mut s = crate::io::table::CsvTable::new(&[
+            "t_start_s",
+            "t_end_s",
+            "grains",
+            "mass_kg",
+            "grain_rate_per_s",
+            "mass_rate_kg_per_s",
+        ]);
         for k in 0..self.complete_bins(time) {
             let (g, m) = (self.grains.get(k).copied().unwrap_or(0), self.mass.get(k).copied().unwrap_or(0.0));
             let t0 = self.t_open + k as f64 * self.bin;
-            s.push_str(&format!(
-                "{:.6},{:.6},{g},{m:e},{:e},{:e}\n",
-                t0,
-                t0 + self.bin,
-                g as f64 / self.bin,
-                m / self.bin
-            ));
+            s.row([
+                format!("{t0:.6}"),
+                format!("{:.6}", t0 + self.bin),
+                g.to_string(),
+                format!("{m:e}"),
+                format!("{:e}", g as f64 / self.bin),
+                format!("{:e}", m / self.bin),
+            ]);
         }
-        s
+        s.finish()
     }
 
     fn complete_bins(&self, time: f64) -> usize {
