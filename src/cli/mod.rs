@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod run;
 pub mod study;
+pub mod thesis_figures;
 pub mod thesis_report;
 pub mod validate;
 

@@ -306,10 +306,12 @@ const FIGURES: [Figure; 7] = [
 /// `out/thesis_numbers.csv` where present.
 pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
     let mut cases = Vec::new();
+    let mut forces = Vec::new();
     for name in order {
         let dir = kept.join(name);
         if dir.join("analysis").join("factors.csv").exists() {
             cases.push(read_case(&dir)?);
+            forces.push(super::thesis_figures::read_forces(&dir)?);
         }
     }
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
@@ -415,6 +417,8 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
         let _ =
             writeln!(md, "Cases: {}.", chosen.iter().map(|c| format!("`{}`", c.name)).collect::<Vec<_>>().join(", "));
     }
+    let with_forces: Vec<(Case, super::thesis_figures::Forces)> = cases.iter().cloned().zip(forces).collect();
+    super::thesis_figures::write_sections(&mut md, &with_forces, out)?;
     rates(&mut md, &cases);
     numbers(&mut md, &cases, &out.join("thesis_numbers.csv"))?;
     let path = out.join("README.md");
