@@ -3,8 +3,8 @@
 //! one process (variants alternated on the same state), never asserted in tests.
 //!
 //! Files by table: `scaling` (threads, sizes), `stability`, `accuracy` (run time against error,
-//! hopper), `peers` (LIGGGHTS and LAMMPS throughput), `skip` (what each skipped piece saves). Still
-//! in the library: moving the benchmarks above the engine is issue 21, item 4, not yet done.
+//! hopper), `peers` (LIGGGHTS and LAMMPS throughput), `skip` (what each skipped piece saves). Part of
+//! the application (the `sablier` binary), above the engine it measures.
 
 use sablier::contact::{ContactLaw, LiggghtsHertzHistory, ThesisContact};
 use sablier::integrate::Integrator;

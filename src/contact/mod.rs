@@ -100,7 +100,8 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
     /// and tangential force on `i` (N) per lane, history updated in place. Lanes not in contact
     /// may carry any geometry (the caller discards their result and history); nothing may panic
     /// on it. Branch-free over the lanes, every lane performing the same operations for any number
-    /// of lanes, so the bits do not depend on how contacts are grouped (tested).
+    /// of lanes, so the bits do not depend on how contacts are grouped (tested); a body may return
+    /// early on one lane (`T::LANES == 1`, a constant) with the values its selects would keep.
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>);
 
     /// The force of one contact: [`Self::force_lanes`] on one `f64` lane while the bodies overlap

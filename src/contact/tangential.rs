@@ -244,6 +244,10 @@ pub fn liggghts_history(
 pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> {
     let zero = T::splat(0.0);
     let len2 = spring.norm_squared();
+    // One lane (walls, tests): a fresh spring needs no rotation. The lanes select the same value.
+    if T::LANES == 1 && T::mask_get(len2.eq(zero), 0) {
+        return spring;
+    }
     let projected = spring - normal.scale(normal.dot(&spring));
     let plen2 = projected.norm_squared();
     let rotated = projected.scale((len2 / plen2).sqrt());
@@ -252,8 +256,10 @@ pub fn rotate_into_plane_lanes<T: Lane>(spring: V3<T>, normal: &V3<T>) -> V3<T> 
 }
 
 /// [`cundall_strack_luding`] over lanes, the one body of eq. 4.16-4.18, without branches on the
-/// lanes: both regimes computed, each lane's chosen by its own test. The readings ([`SlipRule`], [`SpringRotation`]) are the same for every lane and
-/// branch once per call; `spring_rate` as for [`cundall_strack_luding`].
+/// lanes: both regimes computed, each lane's chosen by its own test. The readings ([`SlipRule`],
+/// [`SpringRotation`]) are the same for every lane and branch once per call; `spring_rate` as for
+/// [`cundall_strack_luding`]. On one lane (`T::LANES == 1`, a constant: the walls and the tests) a
+/// sticking contact returns before the sliding regime, with the values the selects would keep.
 #[inline(always)]
 pub fn cundall_strack_luding_lanes<T: Lane>(
     p: &CundallStrackLuding,
@@ -278,6 +284,13 @@ pub fn cundall_strack_luding_lanes<T: Lane>(
     };
     let fn_pos = normal_force.max(zero);
     let stick = trial_mag.le(mu * fn_pos);
+    // One lane (walls, tests): a sticking contact skips the sliding regime, which the lanes compute
+    // and discard; the values kept are the same expressions, so the same bits.
+    if T::LANES == 1 && T::mask_get(stick, 0) {
+        history.spring = spring;
+        history.sliding = !stick;
+        return trial;
+    }
     let slide_force = trial.scale(T::splat(p.mu_dynamic) * fn_pos / trial_mag);
     let slide_force = V3::select(trial_mag.gt(zero), &slide_force, &V3::zero());
     let held = match p.slip {
@@ -293,7 +306,8 @@ pub fn cundall_strack_luding_lanes<T: Lane>(
     V3::select(stick, &trial, &slide_force)
 }
 
-/// [`liggghts_history`] over lanes, its one body, without branches on the lanes.
+/// [`liggghts_history`] over lanes, its one body, without branches on the lanes (on one lane a
+/// sticking contact returns before the cap, with the values the selects would keep).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn liggghts_history_lanes<T: Lane>(
@@ -311,6 +325,12 @@ pub fn liggghts_history_lanes<T: Lane>(
     let spring_force = stiffness * spring.norm();
     let limit = T::splat(mu) * normal_force.abs();
     let slide = spring_force.gt(limit);
+    if T::LANES == 1 && !T::mask_get(slide, 0) {
+        // One lane: a sticking contact skips the cap (same expressions as the selects keep).
+        history.spring = spring;
+        history.sliding = slide;
+        return (-spring).scale(stiffness) - tangential_velocity.scale(damping);
+    }
     let capped = spring.scale(limit / spring_force);
     let slide_force = (-capped).scale(stiffness);
     // The scalar law returns zero when sliding with a zero spring force, which needs limit < 0:
