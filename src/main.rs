@@ -143,6 +143,10 @@ enum Command {
         /// Override a scene key, e.g. `--set grains.count=5000` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Accept a time step beyond the stability limit, as `sablier run --force` would (without
+        /// it, such a scene fails the check with exit code 1, as the run would refuse it).
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -267,7 +271,7 @@ fn main() {
             0
         }),
         Command::Validate { code, case, live, store, reuse } => cli::validate::validate(&code, &case, live, store, reuse),
-        Command::Check { scene, sets } => load(scene.as_deref(), &sets).and_then(|s| check(&s)),
+        Command::Check { scene, sets, force } => load(scene.as_deref(), &sets).and_then(|s| check(&s, force)),
         Command::Study { study, runs, scenes, out, keep, only, plan, threads, quiet } => match study.as_str() {
             "thesis" if runs.is_empty() => {
                 set_threads(threads).and_then(|()| cli::study::thesis(&scenes, &out, &keep, &only, plan, quiet))
@@ -307,7 +311,9 @@ fn load(path: Option<&Path>, sets: &[String]) -> Result<Scene, Error> {
     .with_overrides(sets)
 }
 
-fn check(scene: &Scene) -> Result<i32, Error> {
+/// `sablier check`: the scene, its time-step advice and its cost; exit code 1 where `sablier run`
+/// would refuse the scene (a step beyond the stability limit without `force`).
+fn check(scene: &Scene, force: bool) -> Result<i32, Error> {
     let advice = scene.advice()?;
     let dt = scene.time_step()?;
     let c = scene.container();
@@ -325,10 +331,16 @@ fn check(scene: &Scene) -> Result<i32, Error> {
         c.z_orifice
     );
     println!("{advice}");
-    match advice.check(dt) {
-        Ok(()) => println!("  time step {dt:.3e} s: stable"),
-        Err(e) => println!("  time step {dt:.3e} s: {e}"),
-    }
+    let unstable = match advice.check(dt) {
+        Ok(()) => {
+            println!("  time step {dt:.3e} s: stable");
+            None
+        }
+        Err(e) => {
+            println!("  time step {dt:.3e} s: {e}");
+            Some(e)
+        }
+    };
     let time = scene.fill.settle_max_time + scene.discharge.duration;
     let steps = time / dt;
     // The cost is per contact sphere: a clump counts its members.
@@ -355,5 +367,11 @@ fn check(scene: &Scene) -> Result<i32, Error> {
         grain_steps / rate,
         snaps * scene.grains.count as f64 * per_grain / 1e6
     );
-    Ok(0)
+    match unstable {
+        Some(e) if !force => {
+            eprintln!("error: {e}");
+            Ok(1)
+        }
+        _ => Ok(0),
+    }
 }

@@ -62,21 +62,42 @@ pub fn verlet_amplification(omega_dt: f64, lambda_dt: f64) -> Matrix3<f64> {
     Matrix3::new(x1[0], x1[1], x1[2], v1[0], v1[1], v1[2], a1[0], a1[1], a1[2])
 }
 
-/// Spectral radius of an integrator's amplification map at `(ωΔt, λΔt)`.
+/// Spectral radius of an integrator's amplification map at `(ωΔt, λΔt)`; infinite (unstable) when
+/// the map holds a number that is not finite or its eigenvalues do not converge in
+/// [`EIGEN_ITERATIONS`] QR iterations, so that no input makes the time-step search hang.
 pub fn spectral_radius(integrator: &Integrator, omega_dt: f64, lambda_dt: f64) -> f64 {
     let eig = match integrator {
-        Integrator::Gear5(c) => gear_amplification(c, omega_dt, lambda_dt).complex_eigenvalues().as_slice().to_vec(),
+        Integrator::Gear5(c) => {
+            let m = gear_amplification(c, omega_dt, lambda_dt);
+            if !m.iter().all(|x| x.is_finite()) {
+                return f64::INFINITY;
+            }
+            m.try_schur(f64::EPSILON, EIGEN_ITERATIONS).map(|s| s.complex_eigenvalues().as_slice().to_vec())
+        }
         Integrator::VelocityVerlet => {
-            verlet_amplification(omega_dt, lambda_dt).complex_eigenvalues().as_slice().to_vec()
+            let m = verlet_amplification(omega_dt, lambda_dt);
+            if !m.iter().all(|x| x.is_finite()) {
+                return f64::INFINITY;
+            }
+            m.try_schur(f64::EPSILON, EIGEN_ITERATIONS).map(|s| s.complex_eigenvalues().as_slice().to_vec())
         }
     };
-    eig.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    eig.map_or(f64::INFINITY, |e| e.iter().map(|z| z.norm()).fold(0.0, f64::max))
 }
+
+/// The most QR iterations of an eigenvalue computation in [`spectral_radius`]: a 5×5 or 3×3 map
+/// converges in a few tens; a thousand only bounds the time of a pathological one.
+pub const EIGEN_ITERATIONS: usize = 1000;
 
 /// Largest stable time step (s) of `integrator` for a linear contact with angular frequency
 /// `omega` (rad/s) and damping rate `lambda` (1/s): the first `Δt` where the spectral radius
 /// exceeds 1, found by a geometric scan and bisection to 1e-6 relative.
+///
+/// Rates that are not finite numbers (a contact beyond the range of `f64`) give 0: no step is stable.
 pub fn stability_limit(integrator: &Integrator, omega: f64, lambda: f64) -> f64 {
+    if !(omega.is_finite() && lambda.is_finite()) {
+        return 0.0;
+    }
     let rate = omega.max(lambda).max(f64::MIN_POSITIVE);
     let unstable = |dt: f64| spectral_radius(integrator, omega * dt, lambda * dt) > 1.0 + 1e-9;
     let mut lo = 1e-3 / rate;
@@ -226,6 +247,17 @@ pub fn advise<L: Linearise>(
         let overlap = law.peak_overlap(r_eff, m_eff, impact_speed);
         let (k, c) = law.linearise(r_eff, m_eff, overlap);
         let (omega, lambda) = ((k / m_eff).sqrt(), c / m_eff);
+        if !(omega > 0.0 && omega.is_finite() && lambda.is_finite()) {
+            return Err(Error::invalid(
+                "grains.density",
+                format!("{density:e}"),
+                &format!(
+                    "a grain whose {kind} contact has finite rates (here m* = {m_eff:e} kg, ω = {omega:e} rad/s, \
+                     λ = {lambda:e} 1/s: beyond the range of f64; check grains.density, grains.radius and the \
+                     law's stiffness)"
+                ),
+            ));
+        }
         let mut lim = stability_limit(integrator, omega, lambda);
         if let Some((kt, ct)) = law.linearise_tangential(r_eff, m_eff, overlap) {
             let (wt, lt) = ((3.5 * kt / m_eff).sqrt(), 3.5 * ct / m_eff);
@@ -242,5 +274,16 @@ pub fn advise<L: Linearise>(
     }
     let collision_time = contacts.iter().map(|c| c.collision_time).fold(f64::INFINITY, f64::min);
     let advised = (0.5 * limit).min(collision_time / 20.0);
+    if !(advised > 0.0 && advised.is_finite()) {
+        return Err(Error::invalid(
+            "grains.density",
+            format!("{density:e}"),
+            &format!(
+                "grains whose contacts have a positive finite time step (here the stability limit is \
+                 {limit:e} s and the collision time {collision_time:e} s for grains of {r_min:e} m: their \
+                 scales leave the range of f64; check grains.density, grains.radius and the law's stiffness)"
+            ),
+        ));
+    }
     Ok(TimeStepAdvice { contacts, limit, limiter, collision_time, advised })
 }

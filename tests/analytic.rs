@@ -159,6 +159,26 @@ fn stability_limits_of_known_cases() {
     assert!((ok.restitution - 1.0).abs() < 0.05, "{}", ok.restitution);
 }
 
+/// Rates beyond the range of f64 end the time-step search at once (issue 23: they made the
+/// eigenvalue iteration run for minutes): a map holding NaN or ∞ has an infinite spectral radius,
+/// non-finite rates have no stable step, and the advice refuses thesis grains too light for f64,
+/// naming `grains.density` (a frictionless undamped law there only gets a tiny finite step).
+#[test]
+fn non_finite_rates_have_no_stable_step() {
+    for integrator in [Integrator::VelocityVerlet, GEAR] {
+        assert_eq!(stability::spectral_radius(&integrator, f64::NAN, 0.0), f64::INFINITY);
+        assert_eq!(stability::spectral_radius(&integrator, 1.0, f64::INFINITY), f64::INFINITY);
+        assert_eq!(stability::stability_limit(&integrator, f64::INFINITY, 1.0), 0.0);
+        assert_eq!(stability::stability_limit(&integrator, 1.0, f64::NAN), 0.0);
+    }
+    // The thesis law: its damping rate c/m and its spring k_t/m overflow first.
+    let law = sablier::contact::ThesisContact::THESIS;
+    for density in [1e-300, 1e-320] {
+        let e = stability::advise(&law, R, density, 1.0, None, &Integrator::VelocityVerlet).unwrap_err();
+        assert!(e.to_string().contains("grains.density"), "{e}");
+    }
+}
+
 fn _assert_law<L: ContactLaw>(_: L) {}
 
 // ---------------------------------------------------------------------------------------------

@@ -36,6 +36,32 @@ fn check_prints_the_advice_of_a_thesis_scene() {
     );
 }
 
+/// `sablier check` fails where `sablier run` would refuse: a step beyond the stability limit gives
+/// exit code 1 with the limit named, and `--force` accepts it as the run's `--force` does.
+#[test]
+fn check_fails_where_the_run_would_refuse() {
+    let out = sablier().args(["check", "--set", "integration.dt=1e3"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("beyond the stability limit"), "{err}");
+    let forced = sablier().args(["check", "--set", "integration.dt=1e3", "--force"]).output().unwrap();
+    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
+}
+
+/// Grains so light that their contact's rates leave the range of f64 (issue 23: `grains.density =
+/// 1e-300` made `sablier check` run for minutes in the eigenvalue search of the time-step advice):
+/// answered at once (a second on this machine; 20 s bounds a slow CI runner) with the key named.
+#[test]
+fn extreme_densities_are_answered_not_hung() {
+    for d in ["1e-300", "1e-320"] {
+        let start = std::time::Instant::now();
+        let out = sablier().args(["check", "--set", &format!("grains.density={d}")]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(start.elapsed().as_secs_f64() < 20.0, "density {d}: {:?}", start.elapsed());
+        assert!(!out.status.success() && err.contains("grains.density"), "density {d}: {err}");
+    }
+}
+
 #[test]
 fn bad_scene_fails_with_the_key_and_exit_code() {
     let dir = tempfile::tempdir().unwrap();
