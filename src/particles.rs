@@ -113,6 +113,31 @@ impl Particles {
         self.position.len()
     }
 
+    /// Whether every per-grain array of the state has [`Self::len`] entries (the force and torque
+    /// scratch, not serialised, are left out). A checkpoint read back is checked: a file whose
+    /// CRC holds but whose arrays do not agree is refused instead of indexed.
+    pub fn check_lengths(&self) -> Result<(), String> {
+        let n = self.len();
+        let lens = [
+            ("id", self.id.len()),
+            ("velocity", self.velocity.len()),
+            ("acceleration", self.acceleration.len()),
+            ("jerk", self.jerk.len()),
+            ("snap", self.snap.len()),
+            ("omega", self.omega.len()),
+            ("radius", self.radius.len()),
+            ("mass", self.mass.len()),
+            ("inertia", self.inertia.len()),
+        ];
+        let q = self.orientation.as_ref().map_or(Vec::new(), |o| {
+            vec![("q", o.q.len()), ("q1", o.q1.len()), ("q2", o.q2.len()), ("q3", o.q3.len()), ("q4", o.q4.len())]
+        });
+        match lens.iter().chain(&q).find(|(_, l)| *l != n) {
+            Some((name, l)) => Err(format!("{l} entries of `{name}` for {n} grains")),
+            None => Ok(()),
+        }
+    }
+
     /// True when there are no grains.
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()

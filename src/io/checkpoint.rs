@@ -130,6 +130,15 @@ fn restore<L: SceneLaw>(payload: &[u8], version: u32, path: &str) -> Result<Run<
     let bad = |what: String| Error::Checkpoint { path: path.to_string(), what };
     let (mut r, reach): (Run<L>, Vec<f64>) =
         bincode::deserialize(payload).map_err(|e| bad(format!("cannot decode the run ({e})")))?;
+    // A payload whose CRC holds may still disagree with itself (written by hand, or a bug): refuse
+    // it here rather than index out of bounds in the first step.
+    let n = r.world.particles.len();
+    let inconsistent = |what: String| bad(format!("inconsistent: {what}"));
+    r.world.particles.check_lengths().map_err(inconsistent)?;
+    r.world.neighbours.check_restored(n, r.world.walls.len()).map_err(inconsistent)?;
+    if !reach.is_empty() && reach.len() != n {
+        return Err(inconsistent(format!("{} reach entries for {n} grains", reach.len())));
+    }
     let (law, wall_law) = r.scene.laws::<L>().map_err(|e| bad(format!("its scene does not give its law ({e})")))?;
     r.world.law = law;
     r.world.wall_law = wall_law;

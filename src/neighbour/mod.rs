@@ -170,6 +170,50 @@ impl NeighbourList {
         Self { skin, stale: true, keep_history: true, ..Default::default() }
     }
 
+    /// Whether the list is one that `n` grains and `walls` walls can have: candidate pairs `i < j < n`
+    /// in increasing order, wall candidates of grains below `n` and walls below `walls` in grain
+    /// order, history and start arrays of matching lengths, incidence entries naming existing
+    /// slots. A checkpoint read back is checked, so that a file whose CRC holds but whose list does
+    /// not is refused instead of indexed out of bounds.
+    pub fn check_restored(&self, n: usize, walls: usize) -> Result<(), String> {
+        let bad = |what: String| Err(format!("neighbour list: {what}"));
+        if self.pairs.iter().any(|p| p[0] >= p[1] || p[1] as usize >= n) || !self.pairs.is_sorted() {
+            return bad(format!("candidate pairs that are not i < j < {n} in order"));
+        }
+        if self.wall_pairs.iter().any(|p| p[0] as usize >= n || p[1] as usize >= walls)
+            || !self.wall_pairs.is_sorted_by_key(|p| p[0])
+        {
+            return bad(format!("wall candidates that are not of {n} grains and {walls} walls in grain order"));
+        }
+        for (name, len, slots) in [
+            ("pair history", self.pair_history.len(), self.pairs.len()),
+            ("wall history", self.wall_history.len(), self.wall_pairs.len()),
+        ] {
+            if len != 0 && len != slots {
+                return bad(format!("{len} {name} entries for {slots} slots"));
+            }
+        }
+        for (name, start, total) in [
+            ("incidence", &self.incidence_start, self.incidence.len()),
+            ("wall slot", &self.wall_start, self.wall_pairs.len()),
+        ] {
+            if !start.is_empty()
+                && (start.len() != n + 1 || !start.is_sorted() || start[0] != 0 || start[n] as usize != total)
+            {
+                return bad(format!("{name} starts that do not cover {total} entries over {n} grains"));
+            }
+        }
+        if self.incidence.iter().any(|&e| (e / 2) as usize >= self.pairs.len()) {
+            return bad("incidence entries beyond the pair slots".into());
+        }
+        for (name, len) in [("reference position", self.reference.len()), ("group", self.group.len())] {
+            if len != 0 && len != n {
+                return bad(format!("{len} {name} entries for {n} grains"));
+            }
+        }
+        Ok(())
+    }
+
     /// Length of the stored reference positions (one per grain after a build).
     pub fn reference_len(&self) -> usize {
         self.reference.capacity()
