@@ -115,13 +115,13 @@ fn spread<T>(rings: &[T], n: usize) -> Vec<&T> {
 }
 
 /// Append the sections of Fig. 13 and Fig. 21-28 to `md`, with their plots in `out`.
-pub fn write_sections(md: &mut String, cases: &[(Case, Forces)], out: &Path) -> Result<(), Error> {
+pub fn write_sections(md: &mut String, cases: &[Case], out: &Path) -> Result<(), Error> {
     let theta60 = |c: &Case| c.theta_deg == 60.0;
     // Fig. 13: the velocity fields of D = 8R, 16R, 24R side by side.
     let _ = writeln!(md, "\n## Thesis Fig. 13: velocity fields, Θ = 60°, D = 8R, 16R, 24R\n");
     let field: Vec<&Case> = [8.0, 16.0, 24.0]
         .iter()
-        .filter_map(|d| cases.iter().map(|x| &x.0).find(|c| theta60(c) && c.k_t == 100.0 && c.d_over_r == *d))
+        .filter_map(|d| cases.iter().find(|c| theta60(c) && c.k_t == 100.0 && c.d_over_r == *d))
         .collect();
     if field.is_empty() {
         let _ = writeln!(md, "No case of this figure has run yet.");
@@ -148,12 +148,13 @@ pub fn write_sections(md: &mut String, cases: &[(Case, Forces)], out: &Path) -> 
     let _ = writeln!(md, "## Thesis Fig. 23: α(ρ*) at four azimuths and their average\n");
     let twin = ["d12r_theta60_kt1e5", "d12r_theta60_kt100"]
         .iter()
-        .find_map(|n| cases.iter().find(|(c, f)| c.name == *n && !f.alpha.is_empty()));
+        .find_map(|n| cases.iter().find(|c| c.name == *n && !c.forces.alpha.is_empty()));
     match twin {
         None => {
             let _ = writeln!(md, "No case of this figure has run yet.\n");
         }
-        Some((c, f)) => {
+        Some(c) => {
+            let f = &c.forces;
             let _ = writeln!(md, "Case `{}` (the thesis draws D = 12R, k_t = 1e5; plateau ≈ 1.8).\n", c.name);
             let mut s: Vec<Series> = (0..4)
                 .map(|a| {
@@ -167,11 +168,11 @@ pub fn write_sections(md: &mut String, cases: &[(Case, Forces)], out: &Path) -> 
     }
     // Fig. 24: α(ρ*) of every orifice, and against ρ/D (the thesis' inset).
     let _ = writeln!(md, "## Thesis Fig. 24: α(ρ*) for every orifice, and against ρ/D (inset)\n");
-    let series: Vec<&(Case, Forces)> = cases.iter().filter(|(c, f)| theta60(c) && !f.alpha.is_empty()).collect();
+    let series: Vec<&Case> = cases.iter().filter(|c| theta60(c) && !c.forces.alpha.is_empty()).collect();
     let s: Vec<Series> = series
         .iter()
         .enumerate()
-        .map(|(k, (c, f))| line(label(c), f.alpha.iter().map(|p| (p.0, p.4)).collect(), k, false))
+        .map(|(k, c)| line(label(c), c.forces.alpha.iter().map(|p| (p.0, p.4)).collect(), k, false))
         .collect();
     let _ = writeln!(
         md,
@@ -182,22 +183,22 @@ pub fn write_sections(md: &mut String, cases: &[(Case, Forces)], out: &Path) -> 
     let s: Vec<Series> = series
         .iter()
         .enumerate()
-        .map(|(k, (c, f))| line(label(c), f.alpha.iter().map(|p| (p.1, p.4)).collect(), k, false))
+        .map(|(k, c)| line(label(c), c.forces.alpha.iter().map(|p| (p.1, p.4)).collect(), k, false))
         .collect();
     figure(md, out, "24_inset", ("ρ / D", "α (running mean of 5)"), &s)?;
     // Fig. 25: the pooled PDFs.
     let _ = writeln!(md, "## Thesis Fig. 25: PDF of the wall normal force over the whole hopper\n");
     let s: Vec<Series> =
-        cases.iter().enumerate().map(|(k, (c, f))| line(label(c), log_pdf(&f.pooled), k, false)).collect();
+        cases.iter().enumerate().map(|(k, c)| line(label(c), log_pdf(&c.forces.pooled), k, false)).collect();
     let _ = writeln!(md, "Every kept case (the thesis: exponential tails above about 4 ⟨F⟩).\n");
     figure(md, out, "25", ("F / ⟨F⟩", "log10 PDF"), &s)?;
     // Fig. 26: mean force per ring.
     let _ = writeln!(md, "## Thesis Fig. 26: mean wall force per ring\n");
     let s: Vec<Series> = cases
         .iter()
-        .filter(|(c, _)| theta60(c))
+        .filter(|c| theta60(c))
         .enumerate()
-        .map(|(k, (c, f))| line(label(c), f.ring_means.iter().map(|r| (r.0, r.1)).collect(), k, true))
+        .map(|(k, c)| line(label(c), c.forces.ring_means.iter().map(|r| (r.0, r.1)).collect(), k, true))
         .collect();
     let _ = writeln!(
         md,
@@ -216,13 +217,14 @@ pub fn write_sections(md: &mut String, cases: &[(Case, Forces)], out: &Path) -> 
         ("28", 24.0, "Gaussian-like over most of the hopper, exponential near the free surface (ρ* ≈ 0.246 m)"),
     ] {
         let _ = writeln!(md, "## Thesis Fig. {number}: force PDFs per 6 mm ring, D = {d:.0}R\n");
-        let chosen: Vec<&(Case, Forces)> =
-            cases.iter().filter(|(c, f)| theta60(c) && c.d_over_r == d && !f.rings.is_empty()).collect();
+        let chosen: Vec<&Case> =
+            cases.iter().filter(|c| theta60(c) && c.d_over_r == d && !c.forces.rings.is_empty()).collect();
         if chosen.is_empty() {
             let _ = writeln!(md, "No case of this figure has run yet.\n");
             continue;
         }
-        for (c, f) in chosen {
+        for c in chosen {
+            let f = &c.forces;
             let gauss = f.ring_means.iter().filter(|r| r.2 == "Gaussian").count();
             let _ = writeln!(
                 md,

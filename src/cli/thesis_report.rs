@@ -48,6 +48,8 @@ pub struct Case {
     pub wall_time: f64,
     /// `provenance.txt`, one line per item.
     pub provenance: String,
+    /// The wall-force tables of the chapter-6 figures ([`super::thesis_figures`]).
+    pub forces: super::thesis_figures::Forces,
 }
 
 impl Case {
@@ -152,6 +154,7 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
         packing: summary("packing_fraction_at_opening"),
         wall_time: summary("wall_time"),
         provenance: std::fs::read_to_string(dir.join("provenance.txt")).unwrap_or_default(),
+        forces: super::thesis_figures::read_forces(dir)?,
     })
 }
 
@@ -306,12 +309,10 @@ const FIGURES: [Figure; 7] = [
 /// `out/thesis_numbers.csv` where present.
 pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
     let mut cases = Vec::new();
-    let mut forces = Vec::new();
     for name in order {
         let dir = kept.join(name);
         if dir.join("analysis").join("factors.csv").exists() {
             cases.push(read_case(&dir)?);
-            forces.push(super::thesis_figures::read_forces(&dir)?);
         }
     }
     std::fs::create_dir_all(out).map_err(|e| io_err(out, e))?;
@@ -417,8 +418,7 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
         let _ =
             writeln!(md, "Cases: {}.", chosen.iter().map(|c| format!("`{}`", c.name)).collect::<Vec<_>>().join(", "));
     }
-    let with_forces: Vec<(Case, super::thesis_figures::Forces)> = cases.iter().cloned().zip(forces).collect();
-    super::thesis_figures::write_sections(&mut md, &with_forces, out)?;
+    super::thesis_figures::write_sections(&mut md, &cases, out)?;
     rates(&mut md, &cases);
     numbers(&mut md, &cases, &out.join("thesis_numbers.csv"))?;
     let path = out.join("README.md");
