@@ -1,7 +1,7 @@
-//! Hostile input (issue 23): mutated scene files, `--set KEY=VALUE` values and checkpoint bytes
-//! through what `sablier check` and `sablier run --resume` do with them before any step. Every
-//! input must be answered, never panic, within a time bound, and a refusal must say what was
-//! wrong.
+//! Hostile input (issue 23): mutated scene files, `--set KEY=VALUE` values, checkpoint bytes and
+//! snapshot files through what `sablier check`, `sablier run --resume` and `sablier analyze` do
+//! with them. Every input must be answered, never panic, within a time bound, and a refusal must
+//! say what was wrong.
 //!
 //! The default tests try a few hundred inputs of each kind from a fixed seed (under a second in
 //! all). The long run sets the count, e.g.
@@ -287,4 +287,36 @@ fn damaged_checkpoints_are_refused() {
         }
     }
     println!("checkpoints: {n} damaged inputs, {refused} refused with a message, {restored} restored (CRC fixed)");
+}
+
+/// A snapshot of the stored small run (the Parquet table `sablier analyze` reads), truncated, with
+/// bits flipped or junk appended: read back or refused with a message, never a panic.
+#[test]
+fn damaged_snapshots_are_answered() {
+    let good = std::fs::read("tests/data/small_run/snapshots/grains_000015.parquet").unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("grains.parquet");
+    let mut rng = ChaCha8Rng::seed_from_u64(26);
+    let n = cases(200);
+    let mut read = 0;
+    for k in 0..n {
+        let mut bytes = good.clone();
+        match rng.gen_range(0..3) {
+            0 => bytes.truncate(rng.gen_range(0..good.len())),
+            1 => {
+                for _ in 0..rng.gen_range(1..=4) {
+                    let i = rng.gen_range(0..bytes.len());
+                    bytes[i] ^= 1 << rng.gen_range(0..8);
+                }
+            }
+            _ => bytes.extend((0..rng.gen_range(1..64)).map(|_| rng.r#gen::<u8>())),
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        let label = format!("snapshot mutation {k} ({} bytes)", bytes.len());
+        let ok = answered("snapshot", &label, || {
+            sablier::io::snapshot::read_table(&path).map(|_| ()).map_err(|e| e.to_string())
+        });
+        read += ok as usize;
+    }
+    println!("snapshots: {n} damaged inputs, {read} read back, {} refused with a message", n - read);
 }

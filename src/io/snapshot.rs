@@ -72,8 +72,24 @@ pub fn write_table(path: &Path, columns: &[Column], metadata: &[(&str, String)])
 }
 
 /// Read every column of a Parquet table written by [`write_table`] as doubles (integers
-/// converted), with the column names.
+/// converted), with the column names. A damaged file is an error naming it: the `parquet` crate
+/// panics on some damaged pages (tests/fuzz.rs found one in its bit unpacking), so its reader runs
+/// under `catch_unwind` and such a panic becomes that error.
 pub fn read_table(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Error> {
+    std::panic::catch_unwind(|| read_table_unguarded(path)).unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied())
+            .unwrap_or("a panic");
+        Err(Error::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(format!("a damaged Parquet file (its reader failed: {why})")),
+        })
+    })
+}
+
+fn read_table_unguarded(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>), Error> {
     let file = std::fs::File::open(path).map_err(|e| super::io_err(path, e))?;
     let reader = SerializedFileReader::new(file).map_err(|e| pq_err(path, e))?;
     let schema = reader.metadata().file_metadata().schema_descr_ptr();
