@@ -108,8 +108,8 @@ fn log_pdf(p: &[(f64, f64)]) -> Vec<(f64, f64)> {
 
 /// Up to `n` rings spread evenly over `rings` (every one when there are fewer).
 fn spread<T>(rings: &[T], n: usize) -> Vec<&T> {
-    if rings.len() <= n {
-        return rings.iter().collect();
+    if rings.len() <= n || n < 2 {
+        return rings.iter().take(n).collect();
     }
     (0..n).map(|k| &rings[k * (rings.len() - 1) / (n - 1)]).collect()
 }
@@ -256,6 +256,7 @@ mod tests {
         let v: Vec<usize> = (0..11).collect();
         assert_eq!(spread(&v, 6).into_iter().copied().collect::<Vec<_>>(), [0, 2, 4, 6, 8, 10]);
         assert_eq!(spread(&v[..3], 6).len(), 3);
+        assert_eq!((spread(&v, 1).len(), spread(&v, 0).len()), (1, 0));
     }
 
     /// The tables of a kept case are read by column name: the pooled PDF apart from the rings, the
