@@ -143,7 +143,10 @@ fn read_dump(path: &Path) -> Result<(u64, Vec<Vec<f64>>), Error> {
 
 fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {
     let v3 = |r: &Vec<f64>, k: usize| Vec3::new(r[k], r[k + 1], r[k + 2]);
-    let mut rows: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() >= 11).collect();
+    // LIGGGHTS ids start at 1; a row without the 11 columns or with an id that is not one (0, NaN, a
+    // damaged line) is left out instead of wrapping to a huge grain index.
+    let mut rows: Vec<&Vec<f64>> =
+        rows.iter().filter(|r| r.len() >= 11 && r[0] >= 1.0 && r[0] <= u32::MAX as f64).collect();
     rows.sort_by_key(|r| r[0] as u32);
     Frame {
         time,
@@ -229,4 +232,24 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
     rec.grain_steps = (n_settle as f64) * initial.len() as f64
         + rec.discharge.iter().map(|f| f.id.len() as f64 * every as f64).sum::<f64>();
     Ok((rec, version))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of a damaged dump (too short, an id of 0, NaN or -1) are left out; the others keep
+    /// their order by id, ids counted from 0.
+    #[test]
+    fn frames_leave_out_rows_without_a_valid_id() {
+        let row = |id: f64| {
+            let mut r = vec![id, 0.005];
+            r.extend((0..9).map(f64::from));
+            r
+        };
+        let rows = vec![row(2.0), row(0.0), row(f64::NAN), row(-1.0), vec![1.0, 2.0], row(1.0)];
+        let f = frame_of_rows(0.1, &rows);
+        assert_eq!(f.id, [0, 1]);
+        assert_eq!(f.radius.len(), 2);
+    }
 }
