@@ -117,6 +117,22 @@ fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
     s
 }
 
+/// `good` truncated, with 1-4 bits flipped, or with 1-63 random bytes appended.
+fn damage(good: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let mut bytes = good.to_vec();
+    match rng.gen_range(0..3) {
+        0 => bytes.truncate(rng.gen_range(0..good.len())),
+        1 => {
+            for _ in 0..rng.gen_range(1..=4) {
+                let i = rng.gen_range(0..bytes.len());
+                bytes[i] ^= 1 << rng.gen_range(0..8);
+            }
+        }
+        _ => bytes.extend((0..rng.gen_range(1..64)).map(|_| rng.r#gen::<u8>())),
+    }
+    bytes
+}
+
 /// What `sablier check` does with a scene before printing: validate, advise the time step, build
 /// the container and the clump template. `Ok` when the scene passes, the error's text otherwise.
 fn check(scene: &Scene) -> Result<(), String> {
@@ -248,18 +264,8 @@ fn damaged_checkpoints_are_refused() {
     let n = cases(200);
     let (mut refused, mut restored) = (0, 0);
     for k in 0..n {
-        let mut bytes = good.clone();
         let fix_crc = k % 4 == 3;
-        match rng.gen_range(0..3) {
-            0 => bytes.truncate(rng.gen_range(0..good.len())),
-            1 => {
-                for _ in 0..rng.gen_range(1..=4) {
-                    let i = rng.gen_range(0..bytes.len());
-                    bytes[i] ^= 1 << rng.gen_range(0..8);
-                }
-            }
-            _ => bytes.extend((0..rng.gen_range(1..64)).map(|_| rng.r#gen::<u8>())),
-        }
+        let mut bytes = damage(&good, &mut rng);
         if fix_crc && bytes.len() > 25 {
             // Make the header consistent with the damaged payload: length and CRC recomputed.
             let payload = bytes[25..].to_vec();
@@ -300,17 +306,7 @@ fn damaged_snapshots_are_answered() {
     let n = cases(200);
     let mut read = 0;
     for k in 0..n {
-        let mut bytes = good.clone();
-        match rng.gen_range(0..3) {
-            0 => bytes.truncate(rng.gen_range(0..good.len())),
-            1 => {
-                for _ in 0..rng.gen_range(1..=4) {
-                    let i = rng.gen_range(0..bytes.len());
-                    bytes[i] ^= 1 << rng.gen_range(0..8);
-                }
-            }
-            _ => bytes.extend((0..rng.gen_range(1..64)).map(|_| rng.r#gen::<u8>())),
-        }
+        let bytes = damage(&good, &mut rng);
         std::fs::write(&path, &bytes).unwrap();
         let label = format!("snapshot mutation {k} ({} bytes)", bytes.len());
         let ok = answered("snapshot", &label, || {
