@@ -5,6 +5,7 @@ pub mod run;
 pub mod study;
 pub mod thesis_figures;
 pub mod thesis_report;
+pub mod thesis_verdicts;
 pub mod validate;
 
 use sablier::Error;

@@ -225,7 +225,7 @@ pub fn write_sections(md: &mut String, cases: &[Case], out: &Path) -> Result<(),
         }
         for c in chosen {
             let f = &c.forces;
-            let gauss = f.ring_means.iter().filter(|r| r.2 == "Gaussian").count();
+            let gauss = f.ring_means.iter().filter(|r| super::thesis_report::gaussian_like(&r.2)).count();
             let _ = writeln!(
                 md,
                 "`{}`: {gauss} of {} rings classified Gaussian-like (src/measure/pdf.rs, tested on synthetic \
@@ -273,14 +273,16 @@ mod tests {
         .unwrap();
         std::fs::write(
             a.join("force_rings.csv"),
-            "rho_star_m,contacts,mean_force_N,tail\nall,10,0.5,Exponential\n0.0000,5,0.4,Exponential\n0.0060,5,0.6,Gaussian\n",
+            "rho_star_m,contacts,mean_force_N,tail\nall,10,0.5,Exponential\n0.0000,5,0.4,Exponential\n0.0060,5,0.6,GaussianLike\n",
         )
         .unwrap();
         let f = read_forces(tmp.path()).unwrap();
         assert_eq!(f.pooled, [(0.05, 1.0)]);
         assert_eq!(f.rings.len(), 2);
         assert_eq!(f.rings[0].1, [(0.05, 2.0), (0.15, 1.5)]);
-        assert_eq!(f.ring_means[1], (0.006, 0.6, "Gaussian".to_string()));
+        assert_eq!(f.ring_means[1], (0.006, 0.6, "GaussianLike".to_string()));
+        // The label `sablier analyze` writes is the one the page counts.
+        assert!(super::super::thesis_report::gaussian_like(&f.ring_means[1].2));
         assert!(f.alpha.is_empty());
     }
 }

@@ -10,13 +10,14 @@
 
 use crate::analyze::plots::{self, Series};
 use sablier::Error;
+use sablier::measure::pdf::Tail;
 use sablier::scene::Scene;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// One kept case.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Case {
     /// The scene's name, e.g. `d8r_theta60_kt100`.
     pub name: String,
@@ -50,6 +51,16 @@ pub struct Case {
     pub provenance: String,
     /// The wall-force tables of the chapter-6 figures ([`super::thesis_figures`]).
     pub forces: super::thesis_figures::Forces,
+    /// R² of the log-log power-law fits of v_c and v_w over the fit range (`fits.csv`).
+    pub fit_r2: [f64; 2],
+    /// Time step of the run (s).
+    pub dt: f64,
+    /// Collision time of the grain-grain contact at the stability analysis' reference speed (s).
+    pub collision_time: f64,
+    /// Interval between snapshots (s).
+    pub snapshot_interval: f64,
+    /// Tail verdict of the PDF of every wall contact pooled (`force_rings.csv`, row `all`).
+    pub pooled_tail: String,
 }
 
 impl Case {
@@ -66,16 +77,27 @@ impl Case {
     }
 
     /// Mean v_c and v_w (m/s) over the profile points within the fit range whose ρ lies in `rho`.
-    fn mean_speeds(&self, rho: &[f64]) -> (f64, f64) {
+    pub(crate) fn mean_speeds(&self, rho: &[f64]) -> (f64, f64) {
         let pts: Vec<_> = self.velocity.iter().filter(|p| rho.iter().any(|r| (r - p.0).abs() < 1e-6)).collect();
         let n = pts.len().max(1) as f64;
         (pts.iter().map(|p| p.1).sum::<f64>() / n, pts.iter().map(|p| p.2).sum::<f64>() / n)
     }
 
     /// Value ± error of a factor column `c` (its error column `c_err`).
-    fn pm(&self, c: &str, digits: usize) -> String {
+    pub(crate) fn pm(&self, c: &str, digits: usize) -> String {
         pm(self.f(c), self.f(&format!("{c}_err")), digits)
     }
+}
+
+/// Whether a tail label of `force_rings.csv` (`sablier analyze` writes the `Debug` name of
+/// [`Tail`]) is the Gaussian-like verdict.
+pub(crate) fn gaussian_like(label: &str) -> bool {
+    label == format!("{:?}", Tail::GaussianLike)
+}
+
+/// Whether a tail label of `force_rings.csv` is the exponential verdict.
+pub(crate) fn exponential(label: &str) -> bool {
+    label == format!("{:?}", Tail::Exponential)
 }
 
 fn pm(v: f64, e: f64, digits: usize) -> String {
@@ -122,14 +144,28 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
     } else {
         Vec::new()
     };
-    let rings = if a.join("force_rings.csv").exists() {
-        rows(&a.join("force_rings.csv"))?
+    let ring_rows = if a.join("force_rings.csv").exists() { rows(&a.join("force_rings.csv"))? } else { Vec::new() };
+    let pooled_tail = ring_rows
+        .iter()
+        .find(|r| r.get("rho_star_m").is_some_and(|v| v == "all"))
+        .and_then(|r| r.get("tail").cloned())
+        .unwrap_or_default();
+    let rings = if !ring_rows.is_empty() {
+        ring_rows
             .iter()
             .filter(|r| r.get("rho_star_m").is_some_and(|v| v != "all"))
             .map(|r| (num(r, "rho_star_m"), r.get("tail").cloned().unwrap_or_default()))
             .collect()
     } else {
         Vec::new()
+    };
+    let fit_r2 = if a.join("fits.csv").exists() {
+        let fits = rows(&a.join("fits.csv"))?;
+        let r2 =
+            |p: &str| fits.iter().find(|r| r.get("profile").is_some_and(|v| v == p)).map_or(f64::NAN, |r| num(r, "r2"));
+        [r2("centre"), r2("wall")]
+    } else {
+        [f64::NAN; 2]
     };
     let summary = |q: &str| crate::analyze::summary_value(dir, q).unwrap_or(f64::NAN);
     let (theta_deg, d) = (scene.geometry.theta_deg, scene.geometry.orifice_diameter);
@@ -155,6 +191,11 @@ pub fn read_case(dir: &Path) -> Result<Case, Error> {
         wall_time: summary("wall_time"),
         provenance: std::fs::read_to_string(dir.join("provenance.txt")).unwrap_or_default(),
         forces: super::thesis_figures::read_forces(dir)?,
+        fit_r2,
+        dt: scene.time_step()?,
+        collision_time: scene.advice()?.collision_time,
+        snapshot_interval: scene.output.snapshot_interval,
+        pooled_tail,
     })
 }
 
@@ -232,13 +273,13 @@ struct Figure {
     label: fn(&Case) -> String,
 }
 
-fn orifice_series_100(c: &Case) -> bool {
+pub(crate) fn orifice_series_100(c: &Case) -> bool {
     c.theta_deg == 60.0 && c.k_t == 100.0
 }
-fn orifice_series_1e5(c: &Case) -> bool {
+pub(crate) fn orifice_series_1e5(c: &Case) -> bool {
     c.theta_deg == 60.0 && c.k_t == 1e5
 }
-fn angle_series(c: &Case) -> bool {
+pub(crate) fn angle_series(c: &Case) -> bool {
     (c.d_over_r - 8.0).abs() < 0.01 && c.k_t == 100.0
 }
 fn by_d(c: &Case) -> String {
@@ -345,7 +386,7 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for c in &cases {
-        let gauss = c.rings.iter().filter(|r| r.1 == "Gaussian").count();
+        let gauss = c.rings.iter().filter(|r| gaussian_like(&r.1)).count();
         let kept_line =
             c.provenance.lines().find(|l| l.starts_with("kept:")).map_or("", |l| l.trim_start_matches("kept: "));
         let _ = writeln!(
@@ -478,10 +519,30 @@ fn numbers(md: &mut String, cases: &[Case], table: &Path) -> Result<(), Error> {
         let _ = writeln!(md, "(`thesis_numbers.csv` is missing.)");
         return Ok(());
     }
+    let _ = writeln!(
+        md,
+        "Each row is quoted from the thesis' text (`thesis_numbers.csv`, with its line). The verdict says \
+         what kind of row it is: **protocol** (a size or interval of the procedure: ours is what our \
+         analyses use), **definition**, **by eye** (a statement read off a figure: compare the figure of this \
+         page), or a result judged by a rule of `src/cli/thesis_verdicts.rs`: `agrees` or `differs`. The \
+         rules' tolerances come from our own spreads, never from the thesis' numbers: ±{} on an I_LMF \
+         half or mean (the spread of seven realisations of one case, docs/thesis-factors.md), which a rise \
+         or fall of I_LMF along ρ must also exceed; {} on an exponent and {} on an I_MF (typical \
+         jackknife errors); {} on α; \"close to unity\" is I_LMF ≥ {}; an \"approximate power law\" has \
+         R² ≥ {} on log-log axes; a ring range is \"Gaussian-like\" where at least half of its rings are. \
+         The ring classifier's power at these ring sizes is in docs/thesis-factors.md: it calls many \
+         Gaussian tails exponential.\n",
+        super::thesis_verdicts::REALISATION,
+        super::thesis_verdicts::TOL_EXPONENT,
+        super::thesis_verdicts::TOL_INDEX,
+        super::thesis_verdicts::TOL_ALPHA,
+        super::thesis_verdicts::NEAR_UNITY,
+        super::thesis_verdicts::POWER_LAW_R2,
+    );
     let _ = writeln!(md, "| id | quantity | cases | thesis | source | ours | verdict |\n|---|---|---|---|---|---|---|");
     for r in rows(table)? {
         let g = |k: &str| r.get(k).cloned().unwrap_or_default().replace('|', "\\|");
-        let (ours, verdict) = ours(&g("id"), cases);
+        let (ours, verdict) = super::thesis_verdicts::ours(&g("id"), cases);
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {ours} | {verdict} |",
@@ -493,152 +554,6 @@ fn numbers(md: &mut String, cases: &[Case], table: &Path) -> Result<(), Error> {
         );
     }
     Ok(())
-}
-
-/// The smallest and largest of `values` (NaNs left out) and their count.
-fn span(values: impl Iterator<Item = f64>) -> Option<(f64, f64, usize)> {
-    let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
-    (!v.is_empty()).then(|| {
-        (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max), v.len())
-    })
-}
-
-/// Whether the span `ours` lies inside `[lo, hi]` widened by `tol` on each side.
-fn inside(ours: (f64, f64, usize), lo: f64, hi: f64, tol: f64) -> &'static str {
-    if ours.0 >= lo - tol && ours.1 <= hi + tol { "agrees" } else { "differs" }
-}
-
-/// Our value of a thesis number and a verdict, for the numbers a rule covers. The thesis' values
-/// in the rules are those of `thesis_numbers.csv` (quoted from its text); the tolerances are our
-/// cases' typical jackknife errors (0.03 on an index, 0.02 on an exponent, 0.05 on α).
-fn ours(id: &str, cases: &[Case]) -> (String, String) {
-    let pick = |f: &dyn Fn(&Case) -> bool| cases.iter().filter(|c| f(c)).collect::<Vec<_>>();
-    let show = |r: Option<(f64, f64, usize)>| match r {
-        Some((lo, hi, n)) => format!("{lo:.3}-{hi:.3} ({n} values)"),
-        None => "not yet run".into(),
-    };
-    let verdict =
-        |r: Option<(f64, f64, usize)>, lo: f64, hi: f64, tol: f64| r.map_or("", |r| inside(r, lo, hi, tol)).to_string();
-    let named = |n: &str| cases.iter().find(|c| c.name == n);
-    let scenes_100: Vec<&Case> = pick(&|c| c.k_t == 100.0);
-    // I_MF by its two ρ-matched averages over `cs`, against the thesis' range [lo, hi].
-    let i_mf = |cs: &[&Case], lo: f64, hi: f64| {
-        let g = span(cs.iter().map(|c| c.f("i_mf_rho_grains")));
-        let w = span(cs.iter().map(|c| c.f("i_mf_rho_windows")));
-        (
-            format!("ρ, grains {}; ρ, windows {}", show(g), show(w)),
-            format!("grains {}, windows {}", verdict(g, lo, hi, 0.03), verdict(w, lo, hi, 0.03)),
-        )
-    };
-    match id {
-        "n_w_min" | "n_w_max" | "n_w_range" => {
-            let r = span(scenes_100.iter().map(|c| c.f("n_w")));
-            (format!("n_w {}", show(r)), verdict(r, 1.868, 2.176, 0.02))
-        }
-        "n_all_around_2" => {
-            let r = span(scenes_100.iter().flat_map(|c| [c.f("n_c"), c.f("n_w")]));
-            (format!("n_c and n_w {}", show(r)), r.map_or("", |r| inside(r, 1.8, 2.2, 0.0)).into())
-        }
-        "i_mf_theta60_range" | "paper_i_mf_theta60_range" => i_mf(&pick(&orifice_series_100), 0.71, 0.77),
-        "i_mf_angle_range" | "paper_i_mf_angle_range" => i_mf(&pick(&angle_series), 0.68, 0.84),
-        "i_lmf_d24r" | "paper_i_lmf_d24r" => match named("d24r_theta60_kt100") {
-            Some(c) => (
-                format!("lower half {}, upper half {}", c.pm("i_lmf_lower", 3), c.pm("i_lmf_upper", 3)),
-                verdict(span([c.f("i_lmf_lower"), c.f("i_lmf_upper")].into_iter()), 0.65, 0.65, 0.05),
-            ),
-            None => ("not yet run".into(), String::new()),
-        },
-        "i_lmf_small_d_start" | "paper_i_lmf_small_d_start" => {
-            let r = span(
-                pick(&|c| c.k_t == 100.0 && c.theta_deg == 60.0 && c.d_over_r <= 8.01)
-                    .iter()
-                    .map(|c| c.f("i_lmf_lower")),
-            );
-            (format!("lower half {}", show(r)), verdict(r, 0.8, 0.8, 0.05))
-        }
-        "i_lmf_small_d_top" => {
-            let cs = pick(&|c| c.k_t == 100.0 && c.theta_deg == 60.0 && c.d_over_r <= 8.01);
-            let r = span(cs.iter().map(|c| c.f("i_lmf_upper")));
-            if r.is_none() {
-                return ("not yet run".into(), String::new());
-            }
-            let rises = cs.iter().all(|c| c.f("i_lmf_upper") > c.f("i_lmf_lower"));
-            (
-                format!("upper half {}; above the lower half in every case: {rises}", show(r)),
-                if r.is_none() {
-                    String::new()
-                } else if rises && r.is_some_and(|r| r.0 > 0.9) {
-                    "agrees".into()
-                } else {
-                    "differs".into()
-                },
-            )
-        }
-        "i_lmf_kt100_range" | "i_lmf_kt1e5_range" => {
-            let k_t = if id.ends_with("1e5_range") { 1e5 } else { 100.0 };
-            let (lo, hi) = if k_t == 100.0 { (0.6, 1.0) } else { (0.55, 1.0) };
-            let r = span(pick(&|c| c.k_t == k_t && c.theta_deg == 60.0).iter().flat_map(|c| {
-                c.i_lmf.iter().filter(|p| p.0 >= c.fit_range.0 && p.0 <= c.fit_range.1).map(|p| p.1).collect::<Vec<_>>()
-            }));
-            (format!("I_LMF(ρ) over the fit ranges {}", show(r)), verdict(r, lo, hi, 0.05))
-        }
-        "kt_effect_velocity" | "kt_effect_vc_vw_i_lmf" => {
-            let mut parts = Vec::new();
-            for c in pick(&orifice_series_100) {
-                let Some(stiff) = cases
-                    .iter()
-                    .find(|s| s.k_t == 1e5 && s.theta_deg == 60.0 && (s.d_over_r - c.d_over_r).abs() < 0.01)
-                else {
-                    continue;
-                };
-                let rho: Vec<f64> = c
-                    .velocity
-                    .iter()
-                    .map(|p| p.0)
-                    .filter(|r| {
-                        *r >= c.fit_range.0
-                            && *r <= c.fit_range.1
-                            && stiff.velocity.iter().any(|q| (q.0 - r).abs() < 1e-6)
-                    })
-                    .collect();
-                let (a, b) = (c.mean_speeds(&rho), stiff.mean_speeds(&rho));
-                parts.push(format!("D = {:.0}R: v_c ×{:.2}, v_w ×{:.2}", c.d_over_r, b.0 / a.0, b.1 / a.1));
-            }
-            if parts.is_empty() {
-                ("no orifice run at both k_t yet".into(), String::new())
-            } else {
-                (
-                    format!("k_t 100 → 1e5, mean over the fit range: {}", parts.join("; ")),
-                    "thesis: v_c ×≈1, v_w decreases".into(),
-                )
-            }
-        }
-        "alpha_plateau" | "abs_alpha" => {
-            let r = span(cases.iter().map(|c| c.alpha_plateau()));
-            (format!("plateau {}", show(r)), verdict(r, 1.8, 1.8, 0.1))
-        }
-        "alpha_fig22" => match named("d12r_theta60_kt1e5") {
-            Some(c) => (
-                format!("plateau {:.2}", c.alpha_plateau()),
-                verdict(span([c.alpha_plateau()].into_iter()), 1.86, 1.86, 0.1),
-            ),
-            None => ("not yet run".into(), String::new()),
-        },
-        "pdf_d12r_gaussian_range" => {
-            let mut parts = Vec::new();
-            for c in pick(&|c| (c.d_over_r - 12.0).abs() < 0.01 && c.theta_deg == 60.0) {
-                let inner: Vec<_> = c.rings.iter().filter(|r| r.0 >= 0.018 - 1e-9 && r.0 <= 0.168 + 1e-9).collect();
-                let g = inner.iter().filter(|r| r.1 == "Gaussian").count();
-                parts.push(format!("k_t = {:.0e}: {g} of {} rings Gaussian-like", c.k_t, inner.len()));
-            }
-            if parts.is_empty() {
-                ("not yet run".into(), String::new())
-            } else {
-                (parts.join("; "), "see the classifier's power (docs/thesis-factors.md)".into())
-            }
-        }
-        _ => ("—".into(), String::new()),
-    }
 }
 
 #[cfg(test)]
