@@ -34,8 +34,8 @@ for c in "${cases[@]}"; do
   for f in discharge.csv energy.csv walls.csv; do
     cmp -s "$work/$name-old/$f" "$work/$name-new/$f" || { echo "$name: $f differs"; fail=1; }
   done
-  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second),' "$work/$name-old/summary.csv" > "$work/s-old"
-  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second),' "$work/$name-new/summary.csv" > "$work/s-new"
+  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second|peak_memory),' "$work/$name-old/summary.csv" > "$work/s-old"
+  grep -v -E '^(wall_time|steps_per_second|grain_steps_per_second|peak_memory),' "$work/$name-new/summary.csv" > "$work/s-new"
   cmp -s "$work/s-old" "$work/s-new" || { echo "$name: summary.csv differs"; fail=1; }
   if ! diff -q <(cd "$work/$name-old/snapshots" && md5sum ./*) <(cd "$work/$name-new/snapshots" && md5sum ./*) > /dev/null; then
     echo "$name: snapshots differ"; fail=1

@@ -31,6 +31,13 @@ pub enum Error {
         /// What sets the limit (damping, stiffness), with its numbers.
         reason: String,
     },
+    /// A run would need more memory or disk than the machine has free
+    /// ([`crate::scene::resources`]).
+    #[error("not enough resources for this run: {what}")]
+    Resources {
+        /// What is short, with the estimate and what is free.
+        what: String,
+    },
     /// A grain's state became non-finite or left the domain during a run.
     #[error("grain {id} at step {step} (t = {time:.6} s): {what}; likely cause: {cause}")]
     Diverged {

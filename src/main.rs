@@ -53,6 +53,10 @@ enum Command {
         /// Run even if the time step is beyond the stability limit.
         #[arg(long)]
         force: bool,
+        /// Run even if the estimated memory or disk exceeds what is free (`sablier check` prints
+        /// the estimate).
+        #[arg(long)]
+        ignore_resources: bool,
         /// Worker threads (default: all cores). Results are the same bits for any count.
         #[arg(long)]
         threads: Option<usize>,
@@ -147,6 +151,13 @@ enum Command {
         /// it, such a scene fails the check with exit code 1, as the run would refuse it).
         #[arg(long)]
         force: bool,
+        /// Accept a memory or disk estimate beyond what is free, as `sablier run --ignore-resources`
+        /// would (without it, such a scene fails the check with exit code 1).
+        #[arg(long)]
+        ignore_resources: bool,
+        /// The output folder the run would write to, for the free disk space (default runs/).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -234,10 +245,16 @@ enum BenchKind {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { scene, out, resume, overwrite, force, threads, seed, sets, quiet } => set_threads(threads)
+        Command::Run { scene, out, resume, overwrite, force, ignore_resources, threads, seed, sets, quiet } => set_threads(threads)
             .and_then(|()| match resume {
                 Some(dir) => cli::run::resume_run(&dir, quiet),
-                None => cli::run::new_run(scene, &sets, out, overwrite, force, seed, quiet),
+                None => cli::run::new_run(
+                    scene,
+                    &sets,
+                    out,
+                    seed,
+                    cli::run::Flags { overwrite, force, ignore_resources, quiet },
+                ),
             }),
         Command::Bench { what } => match what {
             BenchKind::Sort { grains, warmup, steps } => cli::bench::bench(grains, warmup, steps),
@@ -271,7 +288,8 @@ fn main() {
             0
         }),
         Command::Validate { code, case, live, store, reuse } => cli::validate::validate(&code, &case, live, store, reuse),
-        Command::Check { scene, sets, force } => load(scene.as_deref(), &sets).and_then(|s| check(&s, force)),
+        Command::Check { scene, sets, force, ignore_resources, out } => load(scene.as_deref(), &sets)
+            .and_then(|s| check(&s, force, ignore_resources, out.as_deref().unwrap_or(Path::new("runs")))),
         Command::Study { study, runs, scenes, out, keep, only, plan, threads, quiet } => match study.as_str() {
             "thesis" if runs.is_empty() => {
                 set_threads(threads).and_then(|()| cli::study::thesis(&scenes, &out, &keep, &only, plan, quiet))
@@ -313,7 +331,7 @@ fn load(path: Option<&Path>, sets: &[String]) -> Result<Scene, Error> {
 
 /// `sablier check`: the scene, its time-step advice and its cost; exit code 1 where `sablier run`
 /// would refuse the scene (a step beyond the stability limit without `force`).
-fn check(scene: &Scene, force: bool) -> Result<i32, Error> {
+fn check(scene: &Scene, force: bool, ignore_resources: bool, out: &Path) -> Result<i32, Error> {
     let advice = scene.advice()?;
     let dt = scene.time_step()?;
     let c = scene.container();
@@ -349,24 +367,35 @@ fn check(scene: &Scene, force: bool) -> Result<i32, Error> {
         None => (1, REFERENCE_THROUGHPUT),
     };
     let grain_steps = steps * (scene.grains.count * spheres) as f64;
-    let o = &scene.output;
-    let snapshot_time = if o.snapshot_settling { time } else { scene.discharge.duration };
-    let snaps = if o.snapshot_interval > 0.0 { snapshot_time / o.snapshot_interval } else { 0.0 };
-    // Bytes per grain and snapshot: 11 eight-byte columns (8 without the spins), at about the
-    // compression of the thesis runs (2.0 MB per 20,000-grain file: 92 bytes with spins).
-    let per_grain = match o.snapshot_columns {
-        sablier::scene::SnapshotColumns::All => 92.0,
-        sablier::scene::SnapshotColumns::Analysis => 92.0 * 8.0 / 11.0,
-    };
+    let r = scene.resources();
+    let free = sablier::scene::resources::Free::for_output(out);
+    let b = sablier::scene::resources::bytes;
+    let or_unknown = |v: Option<u64>| v.map_or("unknown".into(), |v| b(v as f64));
     println!(
         "  cost: at most {:.3} s simulated = {:.3e} steps = {:.3e} sphere-steps, about {:.0} s on 2 cores \
-         at {rate:.1e} sphere-steps/s; snapshots about {:.0} MB",
+         at {rate:.1e} sphere-steps/s",
         time,
         steps,
         grain_steps,
         grain_steps / rate,
-        snaps * scene.grains.count as f64 * per_grain / 1e6
     );
+    println!(
+        "  memory: about {} ({} available); disk: about {} (snapshots {}, VTK {}, checkpoint {}; {} free in {})",
+        b(r.memory),
+        or_unknown(free.memory),
+        b(r.disk()),
+        b(r.snapshots),
+        b(r.vtk),
+        b(r.checkpoint),
+        or_unknown(free.disk),
+        out.display()
+    );
+    if let Err(e) = r.check(&free)
+        && !ignore_resources
+    {
+        eprintln!("error: {e}");
+        return Ok(1);
+    }
     match unstable {
         Some(e) if !force => {
             eprintln!("error: {e}");

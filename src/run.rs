@@ -122,6 +122,13 @@ pub struct Run<L: ContactLaw> {
     every: Every,
 }
 
+impl<L: ContactLaw> Run<L> {
+    /// Steps between two VTK frames (0: none).
+    pub fn vtk_every_steps(&self) -> u64 {
+        self.every.vtk
+    }
+}
+
 impl<L: SceneLaw> Run<L> {
     /// Validate the scene, place the grains with the orifice closed and build the world with the
     /// time step `dt` (s) and the scene's laws ([`Scene::laws`]; an error if the scene's law is not

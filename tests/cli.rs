@@ -200,3 +200,28 @@ fn study_plans_the_matrix_and_tabulates_factors() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("`thesis`"));
 }
+
+/// 10^8 grains (issue 23: the fill started with no estimate): `sablier check` prints the memory
+/// and disk it would need and fails, `sablier run` refuses before filling, both naming the numbers
+/// and the override; at once (under 20 s on a slow CI runner), not after a fill.
+#[test]
+fn runs_beyond_the_machine_are_refused_with_the_numbers() {
+    let start = std::time::Instant::now();
+    let out = sablier().args(["check", "--set", "grains.count=100000000"]).output().unwrap();
+    let (text, err) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(1), "{text}{err}");
+    assert!(text.contains("memory: about 300.0 GB") && text.contains("available"), "{text}");
+    assert!(err.contains("not enough resources") && err.contains("--ignore-resources"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = sablier()
+        .args(["run", "--quiet", "--set", "grains.count=100000000", "--out"])
+        .arg(dir.path().join("r"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("memory: needs about 300.0 GB") && !dir.path().join("r").exists(), "{err}");
+    assert!(start.elapsed().as_secs_f64() < 20.0, "{:?}", start.elapsed());
+    let ok = sablier().args(["check", "--set", "grains.count=100000000", "--ignore-resources"]).output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+}

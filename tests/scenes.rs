@@ -457,3 +457,43 @@ fn the_list_of_laws_outside_the_tests() {
     let e = Scene::from_toml_str("[model]\nkind = \"toy\"\n", "s.toml").unwrap_err().to_string();
     assert!(e.contains("unknown model.kind `toy`, expected one of `thesis`, `liggghts`"), "{e}");
 }
+
+/// The checkpoints kept in `tests/data/checkpoints/`, one per format version ever written that a
+/// file could be made of (issue 23): each either resumes or is refused naming the sablier that
+/// reads it. `v6.bin` is a 60-grain run of the built-in scene (its scene beside it, `v6.scene.toml`)
+/// stopped by a full disk at t = 0.04 s, written on 2026-12-22 (the engine of 00d07fc); resumed to
+/// its end it must give the same grains, bit for bit, as a fresh run of that scene, so it also
+/// guards the engine's bits. Versions 3-5 were written before this folder existed and no file of
+/// theirs was kept; their refusal is tested on their header above.
+#[test]
+fn stored_checkpoints_resume_or_are_refused() {
+    let dir = std::path::Path::new("tests/data/checkpoints");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|x| x != "bin") {
+            continue;
+        }
+        seen += 1;
+        let mut run = checkpoint::read::<ThesisContact>(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(run.world.time > 0.0 && !run.finished(), "{}: a run stopped half-way", path.display());
+        while !run.finished() {
+            run.steps(1000).unwrap();
+        }
+        let scene = Scene::from_file(&path.with_extension("scene.toml")).unwrap();
+        let dt = scene.time_step().unwrap();
+        let mut fresh = Run::<ThesisContact>::new(scene, dt).unwrap();
+        while !fresh.finished() {
+            fresh.steps(1000).unwrap();
+        }
+        assert_eq!(run.world.step_count, fresh.world.step_count);
+        assert!(
+            run.world.particles.position == fresh.world.particles.position
+                && run.world.particles.velocity == fresh.world.particles.velocity,
+            "{}: resumed and fresh runs differ; if the engine's results were changed on purpose, make the \
+             file again (see this test's doc)",
+            path.display()
+        );
+    }
+    assert!(seen >= 1, "no stored checkpoint found");
+}

@@ -6,6 +6,7 @@ use sablier::Error;
 use sablier::io::RunWriter;
 use sablier::io::checkpoint::{self, RunVisitor};
 use sablier::run::{Phase, Run};
+use sablier::scene::resources::Free;
 use sablier::scene::{LawVisitor, SceneLaw};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -19,15 +20,27 @@ fn free_folder(base: PathBuf) -> PathBuf {
     (2..).map(|k| PathBuf::from(format!("{}-{k}", base.display()))).find(|p| !p.exists()).expect("a free name")
 }
 
+/// The switches of a new run.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Flags {
+    /// Replace the output folder if it is a run folder.
+    pub overwrite: bool,
+    /// Run with a time step beyond the stability limit.
+    pub force: bool,
+    /// Run even where the memory or disk estimate exceeds what is free.
+    pub ignore_resources: bool,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
 pub(crate) fn new_run(
     scene: Option<PathBuf>,
     sets: &[String],
     out: Option<PathBuf>,
-    overwrite: bool,
-    force: bool,
     seed: Option<u64>,
-    quiet: bool,
+    flags: Flags,
 ) -> Result<i32, Error> {
+    let Flags { overwrite, force, ignore_resources, quiet } = flags;
     let mut scene = crate::load(scene.as_deref(), sets)?;
     if let Some(s) = seed {
         scene.seed = s;
@@ -41,6 +54,9 @@ pub(crate) fn new_run(
         Some(o) => o,
         None => free_folder(PathBuf::from("runs").join(&scene.name)),
     };
+    if !ignore_resources {
+        scene.resources().check(&Free::for_output(&dir))?;
+    }
     if overwrite && dir.exists() {
         if !dir.join("scene.toml").exists() {
             return Err(Error::invalid("out", dir.display(), "a sablier run folder (with scene.toml) to overwrite"));
@@ -130,6 +146,8 @@ fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: 
     let mut last_log_permille = 0;
     let mut last_log = Instant::now();
     let mut phase = run.phase;
+    // The time of the checkpoint on disk: a resumed run starts from one.
+    let mut last_checkpoint = dir.join("checkpoint.bin").exists().then_some(run.world.time);
     // The time loop runs inside the thread pool, so that a step's parallel loops run inline on this
     // worker when they are too small to split, instead of waking a worker for each.
     let outcome = rayon::scope(|_| -> Result<Option<i32>, Error> {
@@ -144,7 +162,27 @@ fn drive<L: SceneLaw>(mut run: Run<L>, mut writer: RunWriter, quiet: bool, log: 
                     return Err(e);
                 }
             };
-            writer.write(&run, &due)?;
+            if let Err(e) = writer.write(&run, &due) {
+                bar.abandon();
+                let msg = format!(
+                    "error: {e}\nthe run stopped at t = {:.4} s; {}\n",
+                    run.world.time,
+                    match last_checkpoint {
+                        Some(t) => format!(
+                            "its last checkpoint (t = {t:.4} s) is intact: free space and resume with \
+                             `sablier run --resume {}`",
+                            dir.display()
+                        ),
+                        None => "it wrote no checkpoint yet: free space and start it again".into(),
+                    }
+                );
+                eprint!("{msg}");
+                append_log(&dir, &msg);
+                return Ok(Some(1));
+            }
+            if due.checkpoint {
+                last_checkpoint = Some(run.world.time);
+            }
             if run.phase != phase {
                 phase = run.phase;
                 let msg = match phase {
@@ -230,6 +268,7 @@ fn finish<L: SceneLaw>(run: &Run<L>, writer: &mut RunWriter, elapsed: f64, steps
         ("wall_time", elapsed, "s"),
         ("steps_per_second", steps / elapsed, "1/s"),
         ("grain_steps_per_second", steps * n / elapsed, "1/s"),
+        ("peak_memory", sablier::scene::resources::peak_memory().map_or(f64::NAN, |b| b as f64), "B"),
     ];
     let mut text = String::new();
     match run.steady_rate() {

@@ -221,15 +221,8 @@ pub fn thesis(
                 let mut sets: Vec<String> = PROTOCOL.iter().map(|s| s.to_string()).collect();
                 let dt = base.with_overrides(&sets)?.advice()?.advised;
                 sets.push(format!("integration.dt={dt:e}"));
-                crate::cli::run::new_run(
-                    Some(scene.clone()),
-                    &sets,
-                    Some(dir.clone()),
-                    s == Status::Restart,
-                    false,
-                    None,
-                    quiet,
-                )?
+                let flags = crate::cli::run::Flags { overwrite: s == Status::Restart, quiet, ..Default::default() };
+                crate::cli::run::new_run(Some(scene.clone()), &sets, Some(dir.clone()), None, flags)?
             }
         };
         if code != 0 {

@@ -8,6 +8,7 @@
 //! - [`writer`]: the run folder, written as a run goes.
 
 pub mod checkpoint;
+mod fault;
 pub mod snapshot;
 pub mod table;
 pub mod vtk;
@@ -27,9 +28,26 @@ pub fn io_err(path: &Path, source: std::io::Error) -> Error {
 /// Write `contents` to `path` atomically (write `path.tmp`, then rename).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), Error> {
     let tmp = path.with_extension("tmp");
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(contents).map_err(|e| io_err(&tmp, e))?;
-    f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        match fault::next_write() {
+            None => f.write_all(contents)?,
+            Some(what) => {
+                f.write_all(&contents[..contents.len() / 2])?;
+                f.sync_all()?;
+                match what {
+                    fault::Fault::Abort => std::process::abort(),
+                    fault::Fault::Full => return Err(std::io::Error::from_raw_os_error(28)),
+                }
+            }
+        }
+        f.sync_all()
+    })();
+    if let Err(e) = written {
+        // A full disk or a failing device: leave no partial temporary file behind (best effort).
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(&tmp, e));
+    }
     std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }
 

@@ -67,11 +67,14 @@ impl RunWriter {
         let vtk_every = run.scene.output.vtk_interval;
         let mut frames = Vec::new();
         if resume && vtk_every > 0.0 {
-            let n = (run.world.time / vtk_every + 1e-9).floor() as u64;
-            for k in 1..=n {
-                let name = format!("grains_{k:06}.vtp");
+            // Frame m was written at step m N, at the time (m N) dt, as `write` names and lists it:
+            // the same collection as the run that did not stop.
+            let n = run.vtk_every_steps();
+            for m in 1..=run.world.step_count / n.max(1) {
+                let t = (m * n) as f64 * run.world.dt;
+                let name = format!("grains_{:06}.vtp", (t / vtk_every).round() as u64);
                 if dir.join("vtk").join(&name).exists() {
-                    frames.push((k as f64 * vtk_every, name));
+                    frames.push((t, name));
                 }
             }
         }

@@ -22,6 +22,7 @@ pub mod fill;
 pub mod geometry;
 mod law;
 pub mod reinsert;
+pub mod resources;
 mod validate;
 
 pub use law::{LawVisitor, Model, SceneLaw, visit_tag};

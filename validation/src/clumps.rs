@@ -155,7 +155,7 @@ pub fn clump_drop_input(c: &ClumpDropCase) -> Result<String, Error> {
 
 /// The body state in a dump frame: member rows `id x y z vx vy vz wx wy wz`, mass-weighted by the
 /// members' volumes (non-overlapping members: the centre of mass).
-fn body_state(rows: &[Vec<f64>], radii: &[f64]) -> [f64; 9] {
+pub(crate) fn body_state(rows: &[Vec<f64>], radii: &[f64]) -> [f64; 9] {
     let mut order: Vec<&Vec<f64>> = rows.iter().filter(|r| r.len() >= 10).collect();
     order.sort_by(|a, b| a[0].total_cmp(&b[0]));
     let (mut m, mut x, mut v) = (0.0, Vec3::zeros(), Vec3::zeros());

@@ -291,20 +291,24 @@ pub fn run_liggghts(c: &CollisionCase, workdir: &Path) -> Result<(CollisionResul
             text.lines().rev().take(5).collect::<Vec<_>>().join(" | ")
         )),
     };
-    let line = text.lines().find(|l| l.starts_with("RESULT")).ok_or_else(|| fail("no RESULT line"))?;
+    let gaps = std::fs::read_to_string(workdir.join("gap.txt")).map_err(io)?;
+    let result = collision_result(&text, &gaps, c.dt).map_err(|what| fail(&what))?;
+    Ok((result, version))
+}
+
+/// The collision result of a LIGGGHTS run: its log's `RESULT v1 w1 [v2 w2]` line (6 or 12
+/// numbers) and the gap series of `gap.txt` (one number a line, `#` lines skipped) written every
+/// step of `dt` (s). An error says what is missing or malformed.
+pub(crate) fn collision_result(log: &str, gaps: &str, dt: f64) -> Result<CollisionResult, String> {
+    let line = log.lines().find(|l| l.starts_with("RESULT")).ok_or("no RESULT line")?;
     let v: Vec<f64> = line.split_whitespace().skip(1).map(|x| x.parse().unwrap_or(f64::NAN)).collect();
     if v.len() < 6 || v.iter().any(|x| !x.is_finite()) {
-        return Err(fail("a malformed RESULT line"));
+        return Err("a malformed RESULT line".into());
     }
-    let gaps: Vec<f64> = std::fs::read_to_string(workdir.join("gap.txt"))
-        .map_err(io)?
-        .lines()
-        .filter(|l| !l.starts_with('#'))
-        .filter_map(|l| l.trim().parse().ok())
-        .collect();
+    let gaps: Vec<f64> = gaps.lines().filter(|l| !l.starts_with('#')).filter_map(|l| l.trim().parse().ok()).collect();
     let vec = |k: usize| Vec3::new(v[k], v[k + 1], v[k + 2]);
     let (v2, w2) = if v.len() >= 12 { (vec(6), vec(9)) } else { (Vec3::zeros(), Vec3::zeros()) };
-    Ok((CollisionResult { v1: vec(0), w1: vec(3), v2, w2, duration: duration_from_gaps(&gaps, c.dt) }, version))
+    Ok(CollisionResult { v1: vec(0), w1: vec(3), v2, w2, duration: duration_from_gaps(&gaps, dt) })
 }
 
 /// Run a collision case in sablier: the LIGGGHTS law, velocity Verlet, no gravity.

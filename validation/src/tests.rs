@@ -184,3 +184,127 @@ fn dimer_packing_matches_liggghts_multisphere_statistically() {
     let last = rows.iter().find(|r| r.quantity == "mean_z@8").unwrap();
     assert!(last.difference < 0.03, "settled mean height {} vs {}", last.sablier, last.liggghts);
 }
+
+/// Fuzzing the LIGGGHTS outputs the harness parses (issue 23): a `dump custom` text of a hopper
+/// frame (11 columns) and of a clump frame (10), a log with its `RESULT` and `Loop time of` lines,
+/// a `gap.txt`, and a stored reference table, each mutated 1-3 times (a number replaced by NaN,
+/// ±inf, 1e±308, 2^64, a word; a line deleted, duplicated or cut; the text truncated; a byte
+/// flipped) and given to `dump_frames`, `frame_of_rows`, `body_state`, `collision_result`,
+/// `loop_time` and `read_reference`. No panic, every input answered within 1 s (microseconds in
+/// practice), and what comes back is consistent: a hopper frame's columns of equal length with
+/// ids from LIGGGHTS' 1-based ones, a collision result finite or an error saying what is wrong.
+/// 300 inputs of each here; `SABLIER_FUZZ_CASES=N cargo test --release --bin sablier fuzz_liggghts
+/// -- --nocapture` tries N and prints the counts.
+#[test]
+fn fuzz_liggghts_outputs() {
+    use rand::{Rng, SeedableRng};
+    let n: usize = std::env::var("SABLIER_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(20261222);
+    let atoms = |cols: usize, k: usize| {
+        let mut t = format!(
+            "ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{k}\nITEM: BOX BOUNDS ff ff ff\n-0.1 0.1\n-0.1 0.1\n0 0.5\nITEM: ATOMS id",
+            1000
+        );
+        for c in 1..cols {
+            t += &format!(" c{c}");
+        }
+        t.push('\n');
+        for i in 1..=k {
+            let row: Vec<String> = std::iter::once(i.to_string())
+                .chain((1..cols).map(|c| format!("{:e}", 1e-3 * (i * c) as f64)))
+                .collect();
+            t += &(row.join(" ") + "\n");
+        }
+        t
+    };
+    let hopper = atoms(11, 40) + &atoms(11, 40).replace("\n1000\n", "\n2000\n");
+    let clump = atoms(10, 3);
+    let log = "LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0)\nLoop time of 1.25 on 1 procs for 100 steps with 2 atoms\n\
+               RESULT 1 0 0 0 0 0 -1 0 0 0 0 0\nLoop time of 0.5 on 1 procs for 50 steps with 2 atoms\n";
+    let gaps: String = (0..200).map(|k| format!("{:e}\n", 1e-4 * ((k as f64) - 100.0).abs() - 5e-3)).collect();
+    let reference = "# LIGGGHTS 3.8.0, 2026-12-12\ncase,quantity,value\nhead_on,v1x,-0.5\nhead_on,duration,1.2e-4\n";
+    let values = ["nan", "inf", "-inf", "1e308", "-1e308", "1e-308", "18446744073709551616", "word", "", "-0"];
+    let mutate = |rng: &mut rand_chacha::ChaCha8Rng, text: &str| -> String {
+        let mut t = text.to_string();
+        for _ in 0..rng.gen_range(1..=3) {
+            let mut lines: Vec<String> = t.lines().map(String::from).collect();
+            match rng.gen_range(0..6) {
+                0 if !lines.is_empty() => {
+                    // A number or word replaced.
+                    let k = rng.gen_range(0..lines.len());
+                    let mut words: Vec<String> = lines[k].split(' ').map(String::from).collect();
+                    let j = rng.gen_range(0..words.len());
+                    words[j] = values[rng.gen_range(0..values.len())].to_string();
+                    lines[k] = words.join(" ");
+                }
+                1 if !lines.is_empty() => {
+                    lines.remove(rng.gen_range(0..lines.len()));
+                }
+                2 if !lines.is_empty() => {
+                    let k = rng.gen_range(0..lines.len());
+                    lines.insert(k, lines[k].clone());
+                }
+                3 if !lines.is_empty() => {
+                    let k = rng.gen_range(0..lines.len());
+                    let cut = rng.gen_range(0..=lines[k].len());
+                    lines[k] = lines[k].chars().take(cut).collect();
+                }
+                4 => {
+                    let cut = rng.gen_range(0..=t.len());
+                    return t.chars().take(cut).collect();
+                }
+                _ => {
+                    let mut b = t.clone().into_bytes();
+                    if !b.is_empty() {
+                        let k = rng.gen_range(0..b.len());
+                        b[k] ^= 1 << rng.gen_range(0..7);
+                    }
+                    lines = String::from_utf8_lossy(&b).lines().map(String::from).collect();
+                }
+            }
+            t = lines.join("\n") + "\n";
+        }
+        t
+    };
+    let (mut frames, mut results, mut refused, mut rows) = (0usize, 0usize, 0usize, 0usize);
+    let mut slowest = std::time::Duration::ZERO;
+    for case in 0..n {
+        let start = std::time::Instant::now();
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            for (k, f) in liggghts::dump_frames(&mutate(&mut rng, &hopper)).iter().enumerate() {
+                let frame = super::hopper::peer::frame_of_rows(k as f64, &f.1);
+                let m = frame.id.len();
+                assert!(frame.radius.len() == m && frame.position.len() == m && frame.velocity.len() == m);
+                assert!(frame.omega.len() == m && frame.id.iter().all(|&i| i < u32::MAX));
+                frames += 1;
+            }
+            for f in liggghts::dump_frames(&mutate(&mut rng, &clump)) {
+                let _ = super::clumps::body_state(&f.1, &[0.005, 0.005, 0.004]);
+            }
+            match liggghts::collision_result(&mutate(&mut rng, log), &mutate(&mut rng, &gaps), 1e-6) {
+                Ok(r) => {
+                    assert!(
+                        r.v1.iter().chain(r.w1.iter()).chain(r.v2.iter()).chain(r.w2.iter()).all(|x| x.is_finite())
+                    );
+                    results += 1;
+                }
+                Err(what) => {
+                    assert!(what.contains("RESULT"), "{what}");
+                    refused += 1;
+                }
+            }
+            let t = super::hopper::peer::loop_time(&mutate(&mut rng, log));
+            assert!(t.is_finite() && t >= 0.0, "loop time {t}");
+            rows += liggghts::read_reference(&mutate(&mut rng, reference)).len();
+        }));
+        let took = start.elapsed();
+        slowest = slowest.max(took);
+        assert!(outcome.is_ok(), "case {case} panicked");
+        assert!(took.as_secs_f64() < 1.0, "case {case} took {took:?}");
+    }
+    println!(
+        "{n} inputs of each: {frames} hopper frames read, {results} collision results and {refused} refused, \
+         {rows} reference rows; slowest input {slowest:?}"
+    );
+    assert!(frames > 0 && results > 0 && refused > 0, "the mutations must leave some inputs valid and spoil others");
+}

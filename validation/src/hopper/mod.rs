@@ -37,7 +37,7 @@ use sablier::{Error, Particles, Vec3, World};
 use std::fmt::Write as _;
 
 mod compare;
-mod peer;
+pub(crate) mod peer;
 pub use compare::*;
 pub use peer::*;
 

@@ -141,7 +141,7 @@ fn read_dump(path: &Path) -> Result<(u64, Vec<Vec<f64>>), Error> {
     Ok(crate::validate::liggghts::dump_frames(&text).pop().unwrap_or_default())
 }
 
-fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {
+pub(crate) fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {
     let v3 = |r: &Vec<f64>, k: usize| Vec3::new(r[k], r[k + 1], r[k + 2]);
     // LIGGGHTS ids start at 1; a row without the 11 columns or with an id that is not one (0, NaN, a
     // damaged line) is left out instead of wrapping to a huge grain index.
@@ -156,6 +156,16 @@ fn frame_of_rows(time: f64, rows: &[Vec<f64>]) -> Frame {
         velocity: rows.iter().map(|r| v3(r, 5)).collect(),
         omega: rows.iter().map(|r| v3(r, 8)).collect(),
     }
+}
+
+/// The wall time of a LIGGGHTS log's runs (s): the sum of its "Loop time of X on 1 procs for N
+/// steps with M atoms" lines, one per run command (a damaged time, not a finite X ≥ 0, left out).
+pub(crate) fn loop_time(log: &str) -> f64 {
+    log.lines()
+        .filter(|l| l.starts_with("Loop time of"))
+        .filter_map(|l| l.split_whitespace().nth(3)?.parse::<f64>().ok())
+        .filter(|t| t.is_finite() && *t >= 0.0)
+        .sum()
 }
 
 /// Run a case in LIGGGHTS in `workdir` (created); the record and the LIGGGHTS version line. With
@@ -223,12 +233,7 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
         let (_, rows) = read_dump(&workdir.join(format!("discharge_{step}.txt"))).map_err(|e| fail(format!("{e}")))?;
         rec.discharge.push(frame_of_rows(step as f64 * dt, &rows));
     }
-    // "Loop time of X on 1 procs for N steps with M atoms", once per run command.
-    rec.loop_time = text
-        .lines()
-        .filter(|l| l.starts_with("Loop time of"))
-        .filter_map(|l| l.split_whitespace().nth(3)?.parse::<f64>().ok())
-        .sum();
+    rec.loop_time = loop_time(&text);
     rec.grain_steps = (n_settle as f64) * initial.len() as f64
         + rec.discharge.iter().map(|f| f.id.len() as f64 * every as f64).sum::<f64>();
     Ok((rec, version))
