@@ -409,6 +409,7 @@ pub fn write(kept: &Path, out: &Path, order: &[&str]) -> Result<(), Error> {
             n = c.name
         );
     }
+    super::thesis_verdicts::disagreement(&mut md, &cases);
     for fig in &FIGURES {
         let chosen: Vec<&Case> = cases.iter().filter(|c| (fig.select)(c)).collect();
         let _ = writeln!(md, "\n## Thesis Fig. {}: {}\n", fig.number, fig.title);

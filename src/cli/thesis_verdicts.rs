@@ -842,6 +842,54 @@ pub fn ours(id: &str, cases: &[Case]) -> (String, String) {
     }
 }
 
+/// The section on the headline difference: how I_LMF runs along ρ in every kept case against the
+/// thesis' Fig. 14b, what the one-factor table of docs/thesis-factors.md found moves it (its
+/// numbers quoted from that page, measured on the D = 8R case), and the cause that remains.
+pub fn disagreement(md: &mut String, cases: &[Case]) {
+    use std::fmt::Write as _;
+    let n = cases.len();
+    let falls = cases.iter().filter(|c| rise(c) < -REALISATION).count();
+    let rises = cases.iter().filter(|c| rise(c) > REALISATION).count();
+    let mut ratios = Vec::new();
+    let mut s100: Vec<&Case> = cases.iter().filter(|c| orifice_series_100(c)).collect();
+    s100.sort_by(|a, b| a.d_over_r.total_cmp(&b.d_over_r));
+    for c in s100 {
+        if let Some((_, a, b)) = kt_pair(c, cases) {
+            ratios.push(format!("{:.2} at D = {:.0}R", b.0 / a.0, c.d_over_r));
+        }
+    }
+    let _ = writeln!(md, "\n## The I_LMF disagreement\n");
+    let _ = writeln!(
+        md,
+        "The thesis' I_LMF rises from ≈ 0.8 near the outlet to close to unity up the hopper for D = 6R-12R \
+         (§5.2, Fig. 14b) and stays ≈ 0.65 for D = 24R. Ours falls up the hopper in {falls} of {n} cases (the \
+         upper half of the fit range below the lower half by more than the realisation spread {REALISATION}), \
+         rises in {rises}, and is flat within the spread in {}.\n",
+        n - falls - rises
+    );
+    let _ = writeln!(
+        md,
+        "What moves it ([thesis-factors.md](../thesis-factors.md), one factor at a time on the D = 8R, \
+         k_t = 100 N/m case): not the averaging time, the window placement, the reinsertion, the fill, nor \
+         the readings of eq. 4.18 (each moves the upper half by 0.08 at most, at 1-2 σ). I_LMF rises with ρ, \
+         as the thesis draws it, only where the wall's sliding friction is taken away: frictionless walls \
+         (0.94 → 1.10) or the spring of thesis Fig. 9 read literally (0.90 → 1.20 at k_t = 100 N/m). That \
+         spring fails the thesis' k_t = 1e5 N/m results (upper half 3.4, n_w = 0.83, where the thesis \
+         reports I_LMF 0.55-1.0 and n_w ≥ 1.868), so it is not what the thesis ran.\n"
+    );
+    let _ = writeln!(
+        md,
+        "The cause that remains, named and measured: the effective friction of the wall contact in the \
+         upper hopper, and with it the dependence of the centre speed on k_t. From k_t = 100 to 1e5 N/m our \
+         v_c falls to {} of its value over the fit range, where the thesis writes that v_c \"has changed very \
+         little\" (§5.3, Fig. 17). No reading of the thesis' text we found gives both its k_t = 100 shape and \
+         its k_t = 1e5 speeds. The reading not yet built is the one-sided pair spring (each grain its own \
+         spring, two per pair contact). The matrix runs the protocol chosen from the thesis' text (\
+         thesis-factors.md, \"Protocol kept for the matrix\"), not from these numbers.",
+        if ratios.is_empty() { "— (no orifice at both k_t yet)".to_string() } else { ratios.join(", ") }
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -940,5 +988,15 @@ mod tests {
         assert!(ours("pdf_d24r_gaussian_most", &[wide]).1.starts_with("differs"), "1 of 3 rings");
         assert!(v.starts_with("agrees"), "{v}");
         assert_eq!(ours("pdf_d12r_ring0_exp", &[c]).1, "agrees");
+    }
+
+    /// The disagreement section counts the cases by how I_LMF runs along ρ, beyond the spread.
+    #[test]
+    fn disagreement_counts_the_cases() {
+        let cases = [case(8.0, 100.0, 0.88, 0.76), case(12.0, 100.0, 0.8, 0.95), case(16.0, 100.0, 0.8, 0.81)];
+        let mut md = String::new();
+        disagreement(&mut md, &cases);
+        assert!(md.contains("falls up the hopper in 1 of 3 cases") && md.contains("rises in 1"), "{md}");
+        assert!(md.contains("flat within the spread in 1"), "{md}");
     }
 }
