@@ -561,3 +561,119 @@ proptest! {
         check(LiggghtsHertzHistory::from_material(1.485e8, 0.1, 0.5, 0.6), &cases)?;
     }
 }
+
+/// A centre, in the x-z plane, whose sphere of radius `r` just touches the orifice edge: the
+/// smallest overlap on a 0.25 mm grid 2.5 cm wide around the rim at (r_o, 0, z_o), then moved along
+/// the contact normal to an overlap of 1e-6 m.
+fn edge_touch(theta: f64, r_o: f64, z_o: f64, r: f64) -> Vec3 {
+    let edge = WallShape::OrificeEdge { theta, orifice_radius: r_o, edge_radius: 2.5e-3 };
+    let mut best: Option<(f64, Vec3, Vec3)> = None;
+    for i in 0..=100 {
+        for k in 0..=100 {
+            let c = Vec3::new(r_o - 2.5 * r + 2.5e-4 * i as f64, 0.0, z_o - 2.5 * r + 2.5e-4 * k as f64);
+            if let Some(w) = edge.contact(&c, r)
+                && best.is_none_or(|b| w.overlap < b.0)
+            {
+                best = Some((w.overlap, c, w.normal));
+            }
+        }
+    }
+    let (overlap, c, n) = best.expect("a centre touching the orifice edge");
+    c - n * (overlap - 1e-6)
+}
+
+/// A grazing wall impact never gains energy (issue 23): one sphere (R = 5 mm, 8000 kg/m³, a random
+/// spin) meets every wall shape (plane, disc, cone, orifice edge, cylinder) at a grazing angle of
+/// 0.5-20° and 0.05-2 m/s, under the thesis law (its spring at k_t = 100 and 1e5 N/m) and the
+/// LIGGGHTS law (e = 0.9, μ = 0.5), velocity Verlet at 1e-6 s, no gravity. Its kinetic energy
+/// (translation and rotation) after it leaves the wall must not exceed the energy before by more
+/// than 1e-9 of it: both laws dissipate in the normal and the tangential direction, and the
+/// integrator's own error on a Hertz impact resolved by over 100 steps is far below that (the
+/// elastic gas above drifts by 1e-4 over 1e5 steps of many contacts).
+#[test]
+fn grazing_wall_impacts_never_gain_energy() {
+    use rand::{Rng, SeedableRng};
+    let theta = 60f64.to_radians();
+    let (r_o, r) = (0.02, 5e-3);
+    let z_o = r_o * theta.tan();
+    // Each shape with a centre that just touches it from the grains' side.
+    let shapes: [(WallShape, Vec3); 5] = [
+        (WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() }, Vec3::new(0.01, 0.0, r)),
+        (WallShape::Disc { z: 0.0, radius: 0.1 }, Vec3::new(0.03, 0.01, r)),
+        (
+            WallShape::Cone { theta, orifice_radius: r_o, top_radius: 0.2 },
+            Vec3::new(0.08, 0.0, 0.08 * theta.tan()) + Vec3::new(-theta.sin(), 0.0, theta.cos()) * r,
+        ),
+        (WallShape::OrificeEdge { theta, orifice_radius: r_o, edge_radius: 2.5e-3 }, edge_touch(theta, r_o, z_o, r)),
+        (WallShape::Cylinder { radius: 0.1, z_min: -1.0, z_max: 1.0 }, Vec3::new(0.1 - r, 0.0, 0.0)),
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let (mut impacts, mut largest) = (0, 0.0f64);
+    for case in 0..60 {
+        let (shape, touch) = shapes[case % shapes.len()];
+        // The contact normal at a centre a little inside the touching one (grain towards wall).
+        let probe = shape
+            .contact(&touch, r * 1.0005)
+            .or_else(|| shape.contact(&touch, r * 1.05))
+            .unwrap_or_else(|| panic!("{shape:?}: no contact at {touch:?}"));
+        let n = probe.normal;
+        let t = {
+            let a = if n.x.abs() < 0.9 { Vec3::x() } else { Vec3::y() };
+            let t = a - n * a.dot(&n);
+            t.normalize()
+        };
+        let t = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(n), rng.gen_range(0.0..6.3)) * t;
+        let alpha = rng.gen_range(0.5f64..20.0).to_radians();
+        let speed = rng.gen_range(0.05..2.0);
+        let v = (t * alpha.cos() + n * alpha.sin()) * speed;
+        let start = touch - v.normalize() * (3.0 * r);
+        if shape.contact(&start, r).is_some() {
+            continue;
+        }
+        let spin =
+            Vec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)) * (speed / r);
+        let run = |law_kind: usize| -> (f64, f64, bool) {
+            let mut p = Particles::new(false);
+            p.push_sphere(start, v, spin, r, 8000.0).unwrap();
+            let walls = vec![Wall::new("wall", shape)];
+            let steps = ((6.0 * r / speed) / 1e-6) as u64 + 20_000;
+            macro_rules! go {
+                ($law:expr) => {{
+                    let mut w = World::new(p, walls, $law, Vec3::zeros(), 1e-6, Integrator::VelocityVerlet, 1e-3)
+                        .unwrap()
+                        .with_wall_law($law);
+                    let e0 = w.particles.kinetic_energy();
+                    let mut touched = false;
+                    for _ in 0..steps / 100 {
+                        w.run_steps(100).unwrap();
+                        let inside = shape.contact(&w.particles.position[0], r).is_some();
+                        touched |= inside;
+                        if touched && !inside {
+                            break;
+                        }
+                    }
+                    (e0, w.particles.kinetic_energy(), touched)
+                }};
+            }
+            match law_kind {
+                0 => go!(ThesisContact::THESIS),
+                1 => go!(STIFF),
+                _ => go!(LiggghtsHertzHistory::from_material(5e6, 0.45, 0.9, 0.5)),
+            }
+        };
+        for law in 0..3 {
+            let (e0, e1, touched) = run(law);
+            if touched {
+                impacts += 1;
+                largest = largest.max(e1 / e0);
+                assert!(
+                    e1 <= e0 * (1.0 + 1e-9),
+                    "{shape:?}, law {law}: energy {e0:.6e} → {e1:.6e} J (α = {:.2}°, {speed:.3} m/s)",
+                    alpha.to_degrees()
+                );
+            }
+        }
+    }
+    println!("grazing impacts: {impacts}, largest energy ratio after/before {largest:.6}");
+    assert!(impacts >= 100, "only {impacts} impacts touched their wall");
+}
