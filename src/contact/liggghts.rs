@@ -2,7 +2,9 @@
 //! `[model] kind = "liggghts"`, the law of the side-by-side validation (docs/validation.md).
 
 use super::lanes::{Lane, LaneGeometry, LaneHistory, V3};
-use super::{ContactForce, ContactGeometry, ContactLaw, EffectiveModulus, LawKeys, Linearise, TangentialHistory};
+use super::{
+    ContactForce, ContactGeometry, ContactLaw, EffectiveModulus, LawKeys, Linearise, StoredEnergy, TangentialHistory,
+};
 use super::{normal, tangential};
 use crate::Error;
 use crate::error::{non_negative, positive};
@@ -86,6 +88,28 @@ impl LiggghtsHertzHistory {
         let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * self.beta * (s_t * g.m_eff).sqrt();
         let ft = tangential::liggghts_history(s_t, gamma_t, self.mu, &g.normal, &g.tangential_velocity, fn_, dt, h);
         ContactForce { normal: fn_, tangential: ft }
+    }
+}
+
+/// The elastic part of the LIGGGHTS `hertz` force is `k_n δ = (4/3) Y* √(R*) δ^{3/2}`, potential
+/// `(8/15) Y* √(R*) δ^{5/2}`; its history spring stores `½ k_t |ζ|²` with `k_t = 8 G* √(R* δ)`,
+/// which changes with the overlap at a fixed ζ: energy the law gives or takes without work, which
+/// the ledger books with the tangential dissipation (it can make that entry negative).
+impl StoredEnergy for LiggghtsHertzHistory {
+    fn elastic_normal(&self, r_eff: f64, overlap: f64) -> f64 {
+        if overlap <= 0.0 {
+            return 0.0;
+        }
+        4.0 / 3.0 * self.y_star.0 * (r_eff * overlap).sqrt() * overlap
+    }
+    fn normal_potential(&self, r_eff: f64, overlap: f64) -> f64 {
+        0.4 * self.elastic_normal(r_eff, overlap) * overlap
+    }
+    fn spring_energy(&self, r_eff: f64, overlap: f64, spring: &crate::Vec3) -> f64 {
+        if overlap <= 0.0 {
+            return 0.0;
+        }
+        0.5 * 8.0 * self.g_star * (r_eff * overlap).sqrt() * spring.norm_squared()
     }
 }
 

@@ -10,6 +10,7 @@
 //! This module owns the force arithmetic only. It never sees the particle arrays: the caller
 //! builds a [`ContactGeometry`] for the contact and applies the returned [`ContactForce`].
 
+pub mod energy;
 pub mod geometry;
 pub mod liggghts;
 pub mod normal;
@@ -18,6 +19,7 @@ pub mod thesis;
 #[cfg(test)]
 pub(crate) mod toy;
 
+pub use energy::StoredEnergy;
 pub use geometry::relative_kinematics;
 pub use liggghts::{LiggghtsHertzHistory, LiggghtsKeys};
 pub use thesis::{ThesisContact, ThesisKeys};
@@ -189,6 +191,19 @@ pub trait Linearise {
     }
 }
 
+/// Eq. 4.13 and its potential `(2/5) E √R ξ^{5/2}`; no spring.
+impl StoredEnergy for HertzFrictionless {
+    fn elastic_normal(&self, r_eff: f64, overlap: f64) -> f64 {
+        normal::hertz_elastic(self.e, r_eff, overlap)
+    }
+    fn normal_potential(&self, r_eff: f64, overlap: f64) -> f64 {
+        normal::hertz_potential(self.e, r_eff, overlap)
+    }
+    fn spring_energy(&self, _r_eff: f64, _overlap: f64, _spring: &Vec3) -> f64 {
+        0.0
+    }
+}
+
 impl Linearise for HertzFrictionless {
     fn linearise(&self, r_eff: f64, _m: f64, overlap: f64) -> (f64, f64) {
         (1.5 * self.e.0 * (r_eff * overlap).sqrt(), 0.0)
@@ -205,7 +220,7 @@ pub trait LawKeys:
     Clone + std::fmt::Debug + PartialEq + Default + Serialize + serde::de::DeserializeOwned + 'static
 {
     /// The law these keys give.
-    type Law: ContactLaw + Linearise + Default;
+    type Law: ContactLaw + Linearise + StoredEnergy + Default;
     /// The grain-grain and the grain-wall law.
     fn laws(&self) -> (Self::Law, Self::Law);
     /// Every key against its allowed range, named `model.KEY` in the error.

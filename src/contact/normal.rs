@@ -63,6 +63,16 @@ pub fn hertz_elastic(e: HertzCoefficient, r_eff: f64, overlap: f64) -> f64 {
     hertz_elastic_lanes(e, r_eff, overlap)
 }
 
+/// The elastic energy of eq. 4.13 (J): `∫₀^ξ E √R s^{3/2} ds = (2/5) E R_eff^{1/2} ξ^{5/2}`; 0 for
+/// ξ ≤ 0. `e` (Pa), `r_eff` (m), `overlap` ξ (m).
+#[inline]
+pub fn hertz_potential(e: HertzCoefficient, r_eff: f64, overlap: f64) -> f64 {
+    if overlap <= 0.0 {
+        return 0.0;
+    }
+    0.4 * hertz_elastic(e, r_eff, overlap) * overlap
+}
+
 /// [`hertz_elastic`] over lanes, the one body of eq. 4.13 (lanes apart carry garbage that the
 /// caller discards).
 #[inline(always)]

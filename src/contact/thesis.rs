@@ -5,9 +5,10 @@
 use super::lanes::{Lane, LaneGeometry, LaneHistory, V3};
 use super::{
     ContactLaw, CundallStrackLuding, EffectiveModulus, HertzCoefficient, LawKeys, Linearise, SlipRule, SpringReference,
-    SpringRotation, normal, tangential,
+    SpringRotation, StoredEnergy, normal, tangential,
 };
 use crate::Error;
+use crate::Vec3;
 use crate::error::{non_negative, positive};
 use serde::{Deserialize, Serialize};
 
@@ -75,6 +76,20 @@ impl ContactLaw for ThesisContact {
         self.tangential.mu_static = mu_static;
         self.tangential.mu_dynamic = mu_dynamic;
         self
+    }
+}
+
+/// The elastic part of eq. 4.14 is eq. 4.13 (potential `(2/5) E √R ξ^{5/2}`); the spring of
+/// eq. 4.17 stores `½ k_t |ζ|²`.
+impl StoredEnergy for ThesisContact {
+    fn elastic_normal(&self, r_eff: f64, overlap: f64) -> f64 {
+        normal::hertz_elastic(self.e, r_eff, overlap)
+    }
+    fn normal_potential(&self, r_eff: f64, overlap: f64) -> f64 {
+        normal::hertz_potential(self.e, r_eff, overlap)
+    }
+    fn spring_energy(&self, _r_eff: f64, _overlap: f64, spring: &Vec3) -> f64 {
+        0.5 * self.tangential.stiffness * spring.norm_squared()
     }
 }
 

@@ -4,7 +4,7 @@
 //! the time-step advice.
 
 use super::lanes::{Lane, LaneGeometry, LaneHistory, V3};
-use super::{ContactLaw, EffectiveModulus, LawKeys, Linearise};
+use super::{ContactLaw, EffectiveModulus, LawKeys, Linearise, StoredEnergy};
 use serde::{Deserialize, Serialize};
 
 /// `F_n = k ξ` (N): a linear spring of stiffness `k` (N/m).
@@ -18,6 +18,19 @@ impl ContactLaw for Toy {
     const HAS_HISTORY: bool = false;
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, _h: &mut LaneHistory<T>, _dt: f64) -> (T, V3<T>) {
         (T::splat(self.stiffness) * g.overlap, V3::zero())
+    }
+}
+
+/// `F = k ξ`, `U = ½ k ξ²`; no spring.
+impl StoredEnergy for Toy {
+    fn elastic_normal(&self, _r: f64, overlap: f64) -> f64 {
+        self.stiffness * overlap.max(0.0)
+    }
+    fn normal_potential(&self, _r: f64, overlap: f64) -> f64 {
+        0.5 * self.stiffness * overlap.max(0.0).powi(2)
+    }
+    fn spring_energy(&self, _r: f64, _overlap: f64, _spring: &crate::Vec3) -> f64 {
+        0.0
     }
 }
 

@@ -1,6 +1,6 @@
 //! The per-contact kernels of the sweep: a group of grain-grain pair slots in lanes
 //! ([`pair_lanes`]: geometry, law, torques, history reset where apart) and one grain-wall slot
-//! ([`wall_contact`]).
+//! ([`wall_contact`], its geometry [`wall_geometry`], which the energy ledger reads too).
 
 use super::*;
 pub(super) use crate::contact::geometry::{self, LaneBody};
@@ -61,12 +61,25 @@ pub(super) fn wall_contact<L: ContactLaw>(
     hist: &mut TangentialHistory,
     dt: f64,
 ) -> SlotOut {
-    let Some((shape, c)) = wall.and_then(|w| w.contact(&a.x, a.r).map(|c| (w, c))) else {
+    let Some((g, lever)) = wall_geometry(law, a, wall) else {
         if L::HAS_HISTORY {
             *hist = TangentialHistory::NEW;
         }
         return SlotOut::default();
     };
+    let cf = law.force(&g, hist, dt);
+    SlotOut { force: cf.on_i(&g.normal), torque_i: g.normal.cross(&cf.tangential) * lever, torque_j: Vec3::zeros() }
+}
+
+/// The geometry of the contact between a grain (its packed view) and a static wall, and the
+/// lever `R − ξ/2` (m) from the grain's centre to the contact point; `None` when apart.
+#[inline(always)]
+pub(super) fn wall_geometry<L: ContactLaw>(
+    law: &L,
+    a: &GrainView,
+    wall: &Option<PreparedShape>,
+) -> Option<(ContactGeometry, f64)> {
+    let (shape, c) = wall.and_then(|w| w.contact(&a.x, a.r).map(|c| (w, c)))?;
     let lever = a.r - 0.5 * c.overlap;
     let zero = Vec3::zeros();
     let (rate, vt) = relative_kinematics(&c.normal, lever, 0.0, &a.v, &zero, &a.w, &zero);
@@ -87,6 +100,5 @@ pub(super) fn wall_contact<L: ContactLaw>(
         r_eff: c.r_eff,
         m_eff: a.m,
     };
-    let cf = law.force(&g, hist, dt);
-    SlotOut { force: cf.on_i(&c.normal), torque_i: c.normal.cross(&cf.tangential) * lever, torque_j: zero }
+    Some((g, lever))
 }

@@ -16,7 +16,7 @@
 //!
 //! Files along the step: this one holds the world and its API; [`passes`](self) the per-grain
 //! passes (integrator halves, checks, views), `kernel` the per-contact kernels, `sweep` the
-//! contact sweep over slabs, `simd` the AVX2 switch.
+//! contact sweep over slabs, `simd` the AVX2 switch; [`ledger`] books the energy of a step.
 
 use crate::clump::Clumps;
 use crate::contact::lanes::{F4, Lane, LaneHistory, V3, Wide};
@@ -29,6 +29,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 mod kernel;
+pub mod ledger;
 mod passes;
 mod simd;
 mod sweep;

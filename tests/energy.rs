@@ -1,0 +1,207 @@
+//! The energy balance of a settling packing, booked per contact law
+//! ([`sablier::world::ledger`]): the work of gravity is the kinetic energy, the elastic energy
+//! stored in the contacts and the energy each law dissipates (normal and tangential parts).
+//!
+//! The scene: grains dropped from a jittered lattice (12 mm spacing, 5 mm ± 5 % grains, random
+//! velocities up to 0.1 m/s and spins up to 20 rad/s) into a cylinder closed by a plane, under
+//! g = 10 m/s², integrated by velocity Verlet at Δt = 5 µs (the advised step of these grains under
+//! the thesis law is 7.7 µs). The default tests book 10^5 steps per law; the long one,
+//! `cargo test --release --test energy -- --ignored`, 10^7 (docs/validation.md §7).
+
+use sablier::contact::{
+    ContactLaw, CundallStrackLuding, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, SlipRule,
+    SpringReference, SpringRotation, StoredEnergy, ThesisContact,
+};
+use sablier::integrate::Integrator;
+use sablier::testing::random_packing;
+use sablier::walls::{Wall, WallShape};
+use sablier::world::ledger::EnergyLedger;
+use sablier::{Vec3, World};
+
+/// The thesis law with the stiff spring of thesis §5.3 (k_t = 1e5 N/m).
+const STIFF: ThesisContact = ThesisContact {
+    tangential: CundallStrackLuding {
+        mu_static: 0.8,
+        mu_dynamic: 0.6,
+        stiffness: 1e5,
+        damping: 0.1,
+        slip: SlipRule::Hysteresis,
+        rotation: SpringRotation::KeepLength,
+        reference: SpringReference::Relative,
+    },
+    ..ThesisContact::THESIS
+};
+
+const DT: f64 = 5e-6;
+
+/// 64 grains (a 4×4×4 lattice) above the bottom of a cylinder of radius 40 mm.
+fn settling<L: ContactLaw>(law: L, seed: u64) -> World<L> {
+    let spacing = 12e-3;
+    let mut p = random_packing(64, spacing, 0.1, seed);
+    let centre = Vec3::new(1.5 * spacing, 1.5 * spacing, -8e-3);
+    for x in &mut p.position {
+        *x -= centre;
+    }
+    let walls = vec![
+        Wall::new("bottom", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() }),
+        Wall::new("side", WallShape::Cylinder { radius: 0.04, z_min: -0.01, z_max: 0.2 }),
+    ];
+    World::new(p, walls, law, Vec3::new(0.0, 0.0, -10.0), DT, Integrator::VelocityVerlet, 1e-3).unwrap()
+}
+
+/// What a ledger found after `steps` steps (printed whole; the checks read some fields).
+#[derive(Debug)]
+#[allow(dead_code)]
+struct Balance {
+    /// Work done by gravity (J).
+    gravity_work: f64,
+    /// Kinetic energy at the end (J).
+    kinetic: f64,
+    /// Elastic energy stored at the end, normal and springs (J).
+    stored: f64,
+    /// Dissipated by the pair law and the wall law, normal and tangential (J).
+    pairs: (f64, f64),
+    walls: (f64, f64),
+    /// `E(t) + D(t) − E(0)` at the end (J) and its largest magnitude along the way.
+    imbalance: f64,
+    largest_imbalance: f64,
+    /// The smallest amount one part booked in one step (J), and in one window of 1000 steps.
+    least_increment: f64,
+    least_window: f64,
+    /// The smallest value any part's running total took at a thousandth step (J).
+    least_total: f64,
+}
+
+fn balance<L: ContactLaw + StoredEnergy>(law: L, steps: u64) -> Balance {
+    let mut w = settling(law, 11);
+    w.step().unwrap();
+    let mut ledger = EnergyLedger::open(&w).unwrap();
+    let mut largest: f64 = 0.0;
+    let parts = |l: &EnergyLedger| [l.pairs.normal, l.pairs.tangential, l.walls.normal, l.walls.tangential];
+    let (mut last, mut least_window, mut least_total) = (parts(&ledger), f64::INFINITY, 0.0f64);
+    for s in 0..steps {
+        ledger.step(&mut w).unwrap();
+        if s % 1000 == 999 {
+            largest = largest.max(ledger.imbalance(&w).abs());
+            let now = parts(&ledger);
+            least_window = (0..4).map(|k| now[k] - last[k]).fold(least_window, f64::min);
+            least_total = now.into_iter().fold(least_total, f64::min);
+            last = now;
+        }
+    }
+    let e = ledger.energy(&w);
+    let imbalance = ledger.imbalance(&w);
+    Balance {
+        gravity_work: ledger.start.gravity - e.gravity,
+        kinetic: e.kinetic,
+        stored: e.normal_elastic + e.springs,
+        pairs: (ledger.pairs.normal, ledger.pairs.tangential),
+        walls: (ledger.walls.normal, ledger.walls.tangential),
+        imbalance,
+        largest_imbalance: largest.max(imbalance.abs()),
+        least_increment: ledger.least_increment,
+        least_window,
+        least_total,
+    }
+}
+
+/// The bounds every law meets: the balance closes to `tol` of the work of gravity at every
+/// thousandth step, and each dissipated part is booked and non-negative.
+fn check(name: &str, b: &Balance, tol: f64) {
+    println!("{name}: {b:?}");
+    assert!(b.gravity_work > 0.02, "{name}: the grains fell ({} J)", b.gravity_work);
+    assert!(
+        b.largest_imbalance <= tol * b.gravity_work,
+        "{name}: imbalance {} J against {tol} × {} J of gravity work",
+        b.largest_imbalance,
+        b.gravity_work
+    );
+    for (part, d) in [
+        ("pair normal", b.pairs.0),
+        ("pair tangential", b.pairs.1),
+        ("wall normal", b.walls.0),
+        ("wall tangential", b.walls.1),
+    ] {
+        assert!(d >= 0.0, "{name}: {part} dissipation {d} J");
+    }
+}
+
+// Tolerance: velocity Verlet's energy error is of order (Δt/t_c)² per collision and does not
+// accumulate for a conservative force (it is symplectic); the dissipative terms are booked with
+// the velocities that make them exact for the kinetic energy (ledger docs). At Δt = t_c/90
+// (t_c ≈ 0.45 ms) that is ~1e-4 of the energy a collision exchanges. Measured over 10^5 steps:
+// 1.0e-5 (elastic), 4.9e-5 (LIGGGHTS), 2.7e-4 and 1.5e-4 (thesis, k_t = 100 and 1e5) of the work
+// of gravity. The bound 2e-3 is 7× the largest; a missed dissipation term (the slip's is ~10 % of
+// the total) fails it, and so did the first draft of the ledger, which booked the damping with the
+// half-step velocities the law reads: 7 % for the thesis law.
+
+/// The elastic Hertz law dissipates nothing: the balance is kinetic + gravity + stored energy,
+/// and every part of D stays zero.
+#[test]
+fn an_elastic_packing_keeps_its_energy() {
+    let b = balance(HertzFrictionless { e: HertzCoefficient(1e8) }, 100_000);
+    check("elastic Hertz", &b, 2e-3);
+    assert_eq!((b.pairs, b.walls), ((0.0, 0.0), (0.0, 0.0)), "an elastic law booked a dissipation");
+}
+
+/// The thesis law at both springs: the balance closes, every dissipated part ends positive, and
+/// the packing has lost most of the work of gravity. (A running total may dip below zero while the
+/// first impacts slide: Luding's reset holds a sliding spring at `μ_d F_n / k_t`, so it lengthens
+/// as `F_n` grows without tangential work, energy booked back when it shortens or opens;
+/// [`sablier::world::ledger`]. The dip is printed as `least_total`.)
+#[test]
+fn the_thesis_law_books_what_it_dissipates() {
+    for (name, law) in [("thesis k_t = 100", ThesisContact::THESIS), ("thesis k_t = 1e5", STIFF)] {
+        let b = balance(law, 100_000);
+        check(name, &b, 2e-3);
+        // The dip is bounded by the springs of the contacts sliding at one time: ~1e-5 J here.
+        assert!(b.least_total > -1e-3 * b.gravity_work, "{name}: a running total fell to {} J", b.least_total);
+        assert!(b.pairs.0 + b.pairs.1 + b.walls.0 + b.walls.1 > 0.5 * b.gravity_work, "{name}: {b:?}");
+    }
+}
+
+/// The LIGGGHTS law: its spring stiffness grows with the overlap at a fixed spring, so its
+/// tangential entry may take small negative steps; the balance still closes.
+#[test]
+fn the_liggghts_law_books_what_it_dissipates() {
+    let b = balance(LiggghtsHertzHistory::default(), 100_000);
+    check("LIGGGHTS", &b, 2e-3);
+}
+
+/// 10^7 steps (50 s simulated) of each law: the settled packing's balance stays closed.
+#[test]
+#[ignore = "long: 10^7 steps per law, about a minute each in release"]
+fn energy_balance_over_ten_million_steps() {
+    for (name, b) in [
+        ("thesis k_t = 100", balance(ThesisContact::THESIS, 10_000_000)),
+        ("thesis k_t = 1e5", balance(STIFF, 10_000_000)),
+        ("LIGGGHTS", balance(LiggghtsHertzHistory::default(), 10_000_000)),
+    ] {
+        check(name, &b, 2e-3);
+    }
+}
+
+/// Each law's stored energies are its own: the elastic normal force is the law's force at rest
+/// (ξ̇ = 0, to rounding) and the derivative of its potential (central differences, relative 1e-6:
+/// the truncation error of a step of 1e-3 ξ on ξ^{5/2} is ~1e-7), over overlaps of 0.1-100 µm.
+#[test]
+fn stored_energies_are_the_laws_own() {
+    use sablier::contact::{ContactGeometry, TangentialHistory};
+    fn check<L: ContactLaw + StoredEnergy>(name: &str, law: L) {
+        let (r, m) = (2.5e-3, 2e-3);
+        for overlap in [1e-7, 1e-6, 1e-5, 1e-4] {
+            let g = ContactGeometry::pair(Vec3::z(), overlap, 0.0, Vec3::zeros(), r, m);
+            let mut fresh = TangentialHistory::NEW;
+            let f = law.force(&g, &mut fresh, 1e-6).normal;
+            let el = law.elastic_normal(r, overlap);
+            assert!((f - el).abs() <= 1e-12 * el, "{name} at {overlap} m: force {f} N, elastic part {el} N");
+            let h = 1e-3 * overlap;
+            let slope = (law.normal_potential(r, overlap + h) - law.normal_potential(r, overlap - h)) / (2.0 * h);
+            assert!((slope - el).abs() <= 1e-6 * el, "{name} at {overlap} m: dU/dξ {slope} N against {el} N");
+        }
+        assert_eq!(law.normal_potential(r, -1e-6), 0.0, "{name}: energy apart");
+    }
+    check("thesis", ThesisContact::THESIS);
+    check("LIGGGHTS", LiggghtsHertzHistory::default());
+    check("elastic Hertz", HertzFrictionless { e: HertzCoefficient(1e8) });
+}
