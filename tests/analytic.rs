@@ -517,3 +517,38 @@ fn clump_intermediate_axis_flips_with_the_analytic_period() {
     assert!((measured / period - 1.0).abs() < 0.02, "{measured} vs {period}");
     assert!(dl < 1e-6 && de < 1e-6, "ΔL/L {dl}, ΔE/E {de}");
 }
+
+/// Hertz-Mindlin, a sphere on a rigid plane (the kind of case of Chung & Ooi's tests 2-3; the
+/// materials here are handbook values for an aluminium alloy, Y = 70 GPa, ν = 0.33, 2700 kg/m³, and
+/// a magnesium alloy, Y = 45 GPa, ν = 0.35, 1800 kg/m³, not yet the paper's: R = 0.1 m, 0.2 m/s):
+/// undamped (e = 1) the duration and the peak overlap are Hertz's with `Y* = Y/(1 − ν²)` of the
+/// sphere alone (the rigid limit, exact) and the restitution is 1; damped, the restitution is the
+/// set e (Antypov & Elliott 2011: exact for this damping without the clip). Bound 1e-3 at 2000
+/// steps per collision (Verlet's error there is ~1e-6; measured 1e-5 on the duration, from the
+/// linear interpolation of the overlap's zeros).
+#[test]
+fn hertz_mindlin_on_a_rigid_plane_matches_hertz() {
+    use sablier::contact::{HertzMindlin, Material};
+    let (r, v0): (f64, f64) = (0.1, 0.2);
+    for (name, young, poisson, density) in [("Al alloy", 7.0e10, 0.33, 2700.0), ("Mg alloy", 4.5e10, 0.35, 1800.0)] {
+        let m = Material { young, poisson };
+        let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * density;
+        let y_star = sablier::contact::EffectiveModulus(young / (1.0 - poisson * poisson));
+        let tc = stability::hertz_collision_time(y_star, r, mass, v0);
+        let dmax = sablier::contact::normal::hertz_max_overlap(y_star, r, mass, v0);
+        let law = HertzMindlin::of_pair(m, None, 1.0, 0.0, false);
+        let c = head_on(law, r, None, density, v0, tc / 2000.0, Integrator::VelocityVerlet, 100_000).unwrap();
+        println!(
+            "{name}: t_c {:.4e} s (Hertz {tc:.4e}), δmax {:.4e} m (Hertz {dmax:.4e}), e {:.6}",
+            c.duration, c.max_overlap, c.restitution
+        );
+        assert!((c.duration / tc - 1.0).abs() < 1e-3, "{name}: duration {} against {tc}", c.duration);
+        assert!((c.max_overlap / dmax - 1.0).abs() < 1e-3, "{name}: peak overlap {} against {dmax}", c.max_overlap);
+        assert!((c.restitution - 1.0).abs() < 1e-3, "{name}: restitution {}", c.restitution);
+        for e in [0.3, 0.7, 0.9] {
+            let law = HertzMindlin::of_pair(m, None, e, 0.0, false);
+            let c = head_on(law, r, None, density, v0, tc / 2000.0, Integrator::VelocityVerlet, 100_000).unwrap();
+            assert!((c.restitution / e - 1.0).abs() < 1e-3, "{name} e = {e}: {}", c.restitution);
+        }
+    }
+}

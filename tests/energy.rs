@@ -204,4 +204,6 @@ fn stored_energies_are_the_laws_own() {
     check("thesis", ThesisContact::THESIS);
     check("LIGGGHTS", LiggghtsHertzHistory::default());
     check("elastic Hertz", HertzFrictionless { e: HertzCoefficient(1e8) });
+    let glass = sablier::contact::Material { young: 4.8e10, poisson: 0.2 };
+    check("Hertz-Mindlin, rigid wall", sablier::contact::HertzMindlin::of_pair(glass, None, 0.9, 0.35, false));
 }

@@ -448,14 +448,14 @@ fn older_checkpoint_formats_are_refused_by_name() {
     assert!(e.to_string().contains("versions 6 to 6"), "{e}");
 }
 
-/// Outside the library's own tests the list of laws holds the thesis and the LIGGGHTS laws (the
+/// Outside the library's own tests the list of laws holds the thesis, LIGGGHTS and Hertz-Mindlin laws (the
 /// toy law of `scene::law::tests` is built for those tests only).
 #[test]
 fn the_list_of_laws_outside_the_tests() {
-    assert_eq!(Model::kinds(), ["thesis", "liggghts"]);
-    assert_eq!(Model::tags(), [0, 1]);
+    assert_eq!(Model::kinds(), ["thesis", "liggghts", "hertz_mindlin"]);
+    assert_eq!(Model::tags(), [0, 1, 2]);
     let e = Scene::from_toml_str("[model]\nkind = \"toy\"\n", "s.toml").unwrap_err().to_string();
-    assert!(e.contains("unknown model.kind `toy`, expected one of `thesis`, `liggghts`"), "{e}");
+    assert!(e.contains("unknown model.kind `toy`, expected one of `thesis`, `liggghts`, `hertz_mindlin`"), "{e}");
 }
 
 /// The checkpoints kept in `tests/data/checkpoints/`, one per format version ever written that a

@@ -5,13 +5,14 @@
 //! dispatch per contact). Each law is one body written over lanes ([`ContactLaw::force_lanes`]):
 //! the pair sweep runs it four contacts at a time, the wall contacts and the analytic tests one at
 //! a time through [`ContactLaw::force`], the same body on one `f64` lane, so every contact runs the
-//! same operations. One file per law: [`thesis`], [`liggghts`].
+//! same operations. One file per law: [`thesis`], [`liggghts`], [`hertz_mindlin`].
 //!
 //! This module owns the force arithmetic only. It never sees the particle arrays: the caller
 //! builds a [`ContactGeometry`] for the contact and applies the returned [`ContactForce`].
 
 pub mod energy;
 pub mod geometry;
+pub mod hertz_mindlin;
 pub mod liggghts;
 pub mod normal;
 pub mod tangential;
@@ -21,6 +22,7 @@ pub(crate) mod toy;
 
 pub use energy::StoredEnergy;
 pub use geometry::relative_kinematics;
+pub use hertz_mindlin::{HertzMindlin, HertzMindlinKeys, Material};
 pub use liggghts::{LiggghtsHertzHistory, LiggghtsKeys};
 pub use thesis::{ThesisContact, ThesisKeys};
 

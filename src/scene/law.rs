@@ -10,7 +10,9 @@
 
 use super::Scene;
 use crate::Error;
-use crate::contact::{LawKeys, LiggghtsHertzHistory, LiggghtsKeys, ThesisContact, ThesisKeys};
+use crate::contact::{
+    HertzMindlin, HertzMindlinKeys, LawKeys, LiggghtsHertzHistory, LiggghtsKeys, ThesisContact, ThesisKeys,
+};
 use crate::stability::{self, TimeStepAdvice};
 use serde::{Deserialize, Deserializer, Serialize, de::Error as _};
 
@@ -144,6 +146,8 @@ laws! {
     Thesis("thesis", tag 0): ThesisContact, ThesisKeys;
     /// LIGGGHTS 3.8 `hertz tangential history`: [`LiggghtsHertzHistory`].
     Liggghts("liggghts", tag 1): LiggghtsHertzHistory, LiggghtsKeys;
+    /// Hertz-Mindlin with a material for the grains and one for the walls: [`HertzMindlin`].
+    HertzMindlin("hertz_mindlin", tag 2): HertzMindlin, HertzMindlinKeys;
     /// A linear spring, to show what adding a law takes (tests only): [`crate::contact::toy::Toy`].
     #[cfg(test)]
     Toy("toy", tag 255): crate::contact::toy::Toy, crate::contact::toy::ToyKeys;
@@ -236,7 +240,7 @@ mod tests {
     #[test]
     fn every_law_round_trips_with_its_own_kind_and_tag() {
         let (kinds, tags) = (Model::kinds(), Model::tags());
-        assert_eq!(kinds.len(), 3, "thesis, liggghts and (in tests) toy");
+        assert_eq!(kinds.len(), 4, "thesis, liggghts, hertz_mindlin and (in tests) toy");
         for (i, kind) in kinds.iter().enumerate() {
             assert!(!kinds[..i].contains(kind) && !tags[..i].contains(&tags[i]), "{kind} twice");
             let model = Model::default_of(kind).unwrap();
@@ -257,7 +261,10 @@ mod tests {
         let e = Scene::from_toml_str("[model]\nkind = \"toy\"\nk_t = 100\n", "s.toml").unwrap_err().to_string();
         assert!(e.contains("unknown field `k_t`, expected `stiffness`"), "{e}");
         let e = Scene::from_toml_str("[model]\nkind = \"hooke\"\n", "s.toml").unwrap_err().to_string();
-        assert!(e.contains("unknown model.kind `hooke`, expected one of `thesis`, `liggghts`, `toy`"), "{e}");
+        assert!(
+            e.contains("unknown model.kind `hooke`, expected one of `thesis`, `liggghts`, `hertz_mindlin`, `toy`"),
+            "{e}"
+        );
         let e = Scene::from_toml_str("[model]\nkind = \"toy\"\nstiffness = -1\n", "s.toml").unwrap_err().to_string();
         assert!(e.contains("`model.stiffness`: -1"), "{e}");
     }
