@@ -407,7 +407,7 @@ fn shipped_scenes_are_valid() {
 
 /// Checkpoint format 6 stores the scene as TOML text and no law: it reads back to the same run,
 /// its laws taken from its scene (a law changed in memory before writing comes back as the scene
-/// says); formats 3 and 4 (the scene field by field) and 5 (the laws field by field) are refused
+/// says); formats 1-2, 3 and 4 (the scene field by field) and 5 (the laws field by field) are refused
 /// with a message naming the sablier that reads them, and a later version is refused naming the
 /// version read.
 #[test]
@@ -436,7 +436,7 @@ fn older_checkpoint_formats_are_refused_by_name() {
     tampered.world.wall_law.tangential.mu_static = 0.01;
     let back = checkpoint::from_bytes::<ThesisContact>(&checkpoint::to_bytes(&tampered), "v6").unwrap();
     assert_eq!((back.world.law, back.world.wall_law), run.scene.laws::<ThesisContact>().unwrap(), "the scene's laws");
-    for (old, commit) in [(3, "e59b15b"), (4, "e59b15b"), (5, "7f881da")] {
+    for (old, commit) in [(1, "bb2ba8c"), (2, "37c6a08"), (3, "e59b15b"), (4, "e59b15b"), (5, "7f881da")] {
         let bytes = header(old, &bincode::serialize(&run).unwrap());
         let Err(e) = checkpoint::from_bytes::<ThesisContact>(&bytes, "old") else {
             panic!("version {old} must be refused")
@@ -458,13 +458,15 @@ fn the_list_of_laws_outside_the_tests() {
     assert!(e.contains("unknown model.kind `toy`, expected one of `thesis`, `liggghts`, `hertz_mindlin`"), "{e}");
 }
 
-/// The checkpoints kept in `tests/data/checkpoints/`, one per format version ever written that a
-/// file could be made of (issue 23): each either resumes or is refused naming the sablier that
-/// reads it. `v6.bin` is a 60-grain run of the built-in scene (its scene beside it, `v6.scene.toml`)
-/// stopped by a full disk at t = 0.04 s, written on 2026-12-22 (the engine of 00d07fc); resumed to
-/// its end it must give the same grains, bit for bit, as a fresh run of that scene, so it also
-/// guards the engine's bits. Versions 3-5 were written before this folder existed and no file of
-/// theirs was kept; their refusal is tested on their header above.
+/// The checkpoints kept in `tests/data/checkpoints/`, one per format version ever written
+/// (issue 23): each either resumes or is refused naming the sablier that reads it. `v6.bin` is a
+/// 60-grain run of the built-in scene (its scene beside it, `v6.scene.toml`) stopped by a full disk
+/// at t = 0.04 s, written on 2026-12-22 (the engine of 00d07fc); resumed to its end it must give
+/// the same grains, bit for bit, as a fresh run of that scene, so it also guards the engine's bits.
+/// `v1.bin`-`v5.bin` were written on 2026-12-22 by the last sablier of each format (bb2ba8c,
+/// 37c6a08, 40784de, e59b15b, 7f881da, each built from its commit: the last checkpoint of a 60-grain
+/// run of its built-in scene with 0.2 s of discharge, 45-46 kB): each must be refused with a message
+/// that names its version and that commit.
 #[test]
 fn stored_checkpoints_resume_or_are_refused() {
     let dir = std::path::Path::new("tests/data/checkpoints");
@@ -475,6 +477,17 @@ fn stored_checkpoints_resume_or_are_refused() {
             continue;
         }
         seen += 1;
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        let version: u32 = name.trim_start_matches('v').parse().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes[8..12], version.to_le_bytes(), "{name}: the header's version");
+        if version < 6 {
+            let commit = ["bb2ba8c", "37c6a08", "e59b15b", "e59b15b", "7f881da"][version as usize - 1];
+            let Err(e) = checkpoint::read::<ThesisContact>(&path) else { panic!("{name} must be refused") };
+            let e = e.to_string();
+            assert!(e.contains(&format!("format version {version}")) && e.contains(commit), "{name}: {e}");
+            continue;
+        }
         let mut run = checkpoint::read::<ThesisContact>(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(run.world.time > 0.0 && !run.finished(), "{}: a run stopped half-way", path.display());
         while !run.finished() {
@@ -495,5 +508,5 @@ fn stored_checkpoints_resume_or_are_refused() {
             path.display()
         );
     }
-    assert!(seen >= 1, "no stored checkpoint found");
+    assert_eq!(seen, 6, "a stored checkpoint of each version 1-6");
 }

@@ -12,8 +12,10 @@
 //! must be restored for the same bits. The contact laws are not in it: a restored run takes them
 //! from its scene ([`crate::scene::Scene::laws`]), as [`Run::new`] does, so a law key added later
 //! does not change the format either. Older versions are refused with a message naming the last
-//! sablier that reads them: 3 and 4 stored the scene field by field (commit e59b15b,
-//! 2026-12-15), 5 stored the laws field by field (commit 7f881da, 2026-12-18).
+//! sablier that reads them: 1 (commit bb2ba8c, 2026-12-12) before grains were sorted by cell, 2
+//! (37c6a08, 2026-12-12) before clumps, 3 and 4 stored the scene field by field (commit e59b15b,
+//! 2026-12-15), 5 stored the laws field by field (commit 7f881da, 2026-12-18). A file of each is
+//! kept in tests/data/checkpoints/.
 //!
 //! A truncated or corrupt file is an [`Error::Checkpoint`] naming what is wrong, never a panic.
 //! Restoring gives the same bits as running on: a run of 2N steps and a run of N steps, checkpoint,
@@ -29,7 +31,9 @@ const VERSION: u32 = 6;
 /// The oldest format version this sablier reads.
 const OLDEST: u32 = 6;
 /// The last sablier commit that reads each older format, and what changed after it.
-const LAST_READERS: [(u32, &str, &str); 3] = [
+const LAST_READERS: [(u32, &str, &str); 5] = [
+    (1, "bb2ba8c (2026-12-12)", "before grains were sorted by cell"),
+    (2, "37c6a08 (2026-12-12)", "before clumps"),
     (3, "e59b15b (2026-12-15)", "before scenes were stored as text"),
     (4, "e59b15b (2026-12-15)", "before scenes were stored as text"),
     (5, "7f881da (2026-12-18)", "with its contact laws stored field by field"),
