@@ -55,17 +55,22 @@ fn run_command(dir: &Path) -> Command {
     c
 }
 
-/// The uninterrupted run, made once for every test of this file.
-fn reference() -> &'static Path {
-    static DIR: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    &DIR.get_or_init(|| {
+/// The uninterrupted run, made once for every test of this file, and its wall time.
+fn reference_run() -> &'static (tempfile::TempDir, PathBuf, Duration) {
+    static DIR: OnceLock<(tempfile::TempDir, PathBuf, Duration)> = OnceLock::new();
+    DIR.get_or_init(|| {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("reference");
+        let start = std::time::Instant::now();
         let out = run_command(&dir).output().unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        (tmp, dir)
+        (tmp, dir, start.elapsed())
     })
-    .1
+}
+
+/// The uninterrupted run's folder.
+fn reference() -> &'static Path {
+    &reference_run().1
 }
 
 /// Every file of a run folder below `dir` (relative paths), leaving out temporary files.
@@ -204,7 +209,9 @@ fn killed_and_resumed_runs_end_with_the_same_bits() {
         }
         let mut child = cmd.spawn().unwrap();
         if round < 6 {
-            std::thread::sleep(Duration::from_millis(rng.gen_range(300..3000)));
+            // A moment within the run whatever the machine's speed: 5-30 % of the uninterrupted
+            // run's wall time (a fixed 0.3-3 s let the run finish first on a fast machine).
+            std::thread::sleep(reference_run().2.mul_f64(rng.gen_range(0.05..0.3)).max(Duration::from_millis(100)));
             if child.try_wait().unwrap().is_none() {
                 child.kill().unwrap();
                 kills += 1;
@@ -221,6 +228,7 @@ fn killed_and_resumed_runs_end_with_the_same_bits() {
             "{lost} s lost at round {round}: more than one checkpoint interval"
         );
     }
+    println!("{kills} SIGKILLs landed inside the run");
     assert!(kills >= 3, "only {kills} kills landed inside the run");
     assert_same_outputs(reference, &dir);
 }

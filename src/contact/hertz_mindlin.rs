@@ -12,7 +12,7 @@
 //!   with `S_t = k_t`, and the Coulomb limit `|F_t| ≤ μ |F_n|` on an incremental spring.
 //!
 //! This is the family of LIGGGHTS' `hertz tangential history`, whose documentation gives the same
-//! expressions (docs/model.md §5): the force is [`LiggghtsHertzHistory`]'s body, run with the
+//! expressions (docs/model.md §2 and §4): the force is [`LiggghtsHertzHistory`]'s body, run with the
 //! pair's Y*, G*, β and μ. What this law adds is the pairing of materials. A rigid wall
 //! (`wall_young` unset) contributes nothing to `1/Y*` and `1/G*`: `Y* = Y/(1 − ν²)` and
 //! `G* = G/(2 − ν)` of the grain alone, exactly, not through a large modulus.

@@ -26,6 +26,10 @@
 //! its order in `Δt`), and that no law gains energy where it should dissipate it. Measured in
 //! tests/energy.rs and docs/validation.md §7.
 //!
+//! The booking is exact for velocity Verlet's kinetic energy (`EnergyLedger::step`); under
+//! Gear-5 the same booking holds to the corrector's order only, and the positions the contact
+//! energies are read at are the predicted ones.
+//!
 //! The ledger re-evaluates every contact of the step, from the inputs of its force evaluation
 //! (the contact views) and the contact histories before it, on one thread: a diagnostic for tests
 //! and small scenes, about as costly as the step itself, which it leaves untouched (the same bits
