@@ -518,19 +518,20 @@ fn clump_intermediate_axis_flips_with_the_analytic_period() {
     assert!(dl < 1e-6 && de < 1e-6, "ΔL/L {dl}, ΔE/E {de}");
 }
 
-/// Hertz-Mindlin, a sphere on a rigid plane (the kind of case of Chung & Ooi's tests 2-3; the
-/// materials here are handbook values for an aluminium alloy, Y = 70 GPa, ν = 0.33, 2700 kg/m³, and
-/// a magnesium alloy, Y = 45 GPa, ν = 0.35, 1800 kg/m³, not yet the paper's: R = 0.1 m, 0.2 m/s):
-/// undamped (e = 1) the duration and the peak overlap are Hertz's with `Y* = Y/(1 − ν²)` of the
-/// sphere alone (the rigid limit, exact) and the restitution is 1; damped, the restitution is the
-/// set e (Antypov & Elliott 2011: exact for this damping without the clip). Bound 1e-3 at 2000
-/// steps per collision (Verlet's error there is ~1e-6; measured 1e-5 on the duration, from the
-/// linear interpolation of the overlap's zeros).
+/// Hertz-Mindlin, a sphere on a rigid plane: Chung & Ooi's test 2 (Granular Matter 13, 643, 2011)
+/// with its materials as Yade's benchmark scripts give them (Test2.py, Angelidakis, Chareyre &
+/// Caulk 2023): an aluminium-alloy sphere, Y = 70 GPa, ν = 0.30, 2699 kg/m³, and a magnesium-alloy
+/// one, Y = 40 GPa, ν = 0.35, 1800 kg/m³, R = 0.1 m, 0.2 m/s. Undamped (e = 1) the duration and the
+/// peak overlap are Hertz's with `Y* = Y/(1 − ν²)` of the sphere alone (the rigid limit, exact;
+/// Yade approximates it by a wall 1000× stiffer) and the restitution is 1; damped, the restitution
+/// is the set e (Antypov & Elliott 2011: exact for this damping without the clip). Bound 1e-3 at
+/// 2000 steps per collision (measured 1e-5 on the duration, from the linear interpolation of the
+/// overlap's zeros).
 #[test]
 fn hertz_mindlin_on_a_rigid_plane_matches_hertz() {
     use sablier::contact::{HertzMindlin, Material};
     let (r, v0): (f64, f64) = (0.1, 0.2);
-    for (name, young, poisson, density) in [("Al alloy", 7.0e10, 0.33, 2700.0), ("Mg alloy", 4.5e10, 0.35, 1800.0)] {
+    for (name, young, poisson, density) in [("Al alloy", 7.0e10, 0.30, 2699.0), ("Mg alloy", 4.0e10, 0.35, 1800.0)] {
         let m = Material { young, poisson };
         let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * density;
         let y_star = sablier::contact::EffectiveModulus(young / (1.0 - poisson * poisson));
