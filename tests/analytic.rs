@@ -553,3 +553,47 @@ fn hertz_mindlin_on_a_rigid_plane_matches_hertz() {
         }
     }
 }
+
+/// Chung & Ooi's tests 1 and 3 with Hertz-Mindlin, their materials and speeds as Yade's benchmark
+/// scripts give them (Test1.py, Test3.py): test 1, two identical spheres (glass, Y = 48 GPa,
+/// ν = 0.20, 2800 kg/m³; limestone, 20 GPa, 0.25, 2500 kg/m³; R = 0.01 m) meeting at ±10 m/s,
+/// undamped: duration and peak overlap against Hertz with `Y* = Y/(2(1 − ν²))`, `R* = R/2`,
+/// `m* = m/2`, restitution 1; test 3, a sphere on a rigid plane (aluminium oxide, 380 GPa, 0.23,
+/// 4000 kg/m³; cast iron, 100 GPa, 0.25, 7000 kg/m³; R = 2.5 mm) at 3.9 m/s with e = 0.2-1.0: the
+/// restitution is the set e. Bounds 1e-3 at 2000 steps per collision, as above.
+#[test]
+fn chung_ooi_tests_1_and_3_with_hertz_mindlin() {
+    use sablier::contact::{EffectiveModulus, HertzMindlin, Material};
+    let ball = |r: f64, density: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * density;
+    for (name, young, poisson, density) in [("glass", 4.8e10, 0.20, 2800.0), ("limestone", 2.0e10, 0.25, 2500.0)] {
+        let (r, v0): (f64, f64) = (0.01, 20.0);
+        let m = Material { young, poisson };
+        let law = HertzMindlin::of_pair(m, Some(m), 1.0, 0.35, false);
+        let y_star = EffectiveModulus(young / (2.0 * (1.0 - poisson * poisson)));
+        let (r_eff, m_eff) = (r / 2.0, ball(r, density) / 2.0);
+        let tc = stability::hertz_collision_time(y_star, r_eff, m_eff, v0);
+        let dmax = sablier::contact::normal::hertz_max_overlap(y_star, r_eff, m_eff, v0);
+        let c = head_on(law, r, Some(r), density, v0, tc / 2000.0, Integrator::VelocityVerlet, 100_000).unwrap();
+        println!(
+            "test 1, {name}: t_c {:.4e} s (Hertz {tc:.4e}), δmax {:.4e} m (Hertz {dmax:.4e})",
+            c.duration, c.max_overlap
+        );
+        assert!((c.duration / tc - 1.0).abs() < 1e-3, "{name}: duration {} against {tc}", c.duration);
+        assert!((c.max_overlap / dmax - 1.0).abs() < 1e-3, "{name}: peak overlap {} against {dmax}", c.max_overlap);
+        assert!((c.restitution - 1.0).abs() < 1e-3, "{name}: restitution {}", c.restitution);
+    }
+    for (name, young, poisson, density) in
+        [("aluminium oxide", 3.8e11, 0.23, 4000.0), ("cast iron", 1.0e11, 0.25, 7000.0)]
+    {
+        let (r, v0): (f64, f64) = (2.5e-3, 3.9);
+        let m = Material { young, poisson };
+        let y_star = EffectiveModulus(young / (1.0 - poisson * poisson));
+        let tc = stability::hertz_collision_time(y_star, r, ball(r, density), v0);
+        for e in [0.2, 0.4, 0.6, 0.8, 1.0] {
+            let law = HertzMindlin::of_pair(m, None, e, 0.0, false);
+            let c = head_on(law, r, None, density, v0, tc / 2000.0, Integrator::VelocityVerlet, 100_000).unwrap();
+            println!("test 3, {name}, e = {e}: restitution {:.5}", c.restitution);
+            assert!((c.restitution / e - 1.0).abs() < 1e-3, "{name} e = {e}: {}", c.restitution);
+        }
+    }
+}
