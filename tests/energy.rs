@@ -9,8 +9,7 @@
 //! `cargo test --release --test energy -- --ignored`, 10^7 (docs/validation.md §7).
 
 use sablier::contact::{
-    ContactLaw, CundallStrackLuding, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, SlipRule,
-    SpringReference, SpringRotation, StoredEnergy, ThesisContact,
+    ContactLaw, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, StoredEnergy, ThesisContact,
 };
 use sablier::integrate::Integrator;
 use sablier::testing::random_packing;
@@ -18,19 +17,8 @@ use sablier::walls::{Wall, WallShape};
 use sablier::world::ledger::EnergyLedger;
 use sablier::{Vec3, World};
 
-/// The thesis law with the stiff spring of thesis §5.3 (k_t = 1e5 N/m).
-const STIFF: ThesisContact = ThesisContact {
-    tangential: CundallStrackLuding {
-        mu_static: 0.8,
-        mu_dynamic: 0.6,
-        stiffness: 1e5,
-        damping: 0.1,
-        slip: SlipRule::Hysteresis,
-        rotation: SpringRotation::KeepLength,
-        reference: SpringReference::Relative,
-    },
-    ..ThesisContact::THESIS
-};
+/// The thesis law with the stiff spring of thesis §5.3 (k_t = 1e5 N/m), so friction matters in the tests.
+const STIFF: ThesisContact = ThesisContact::THESIS_STIFF;
 
 const DT: f64 = 5e-6;
 

@@ -13,19 +13,8 @@ use sablier::walls::{Wall, WallShape};
 use sablier::{Particles, Vec3, World};
 
 const GEAR: Integrator = Integrator::Gear5(GearCoefficients::VELOCITY_DEPENDENT);
-/// The thesis model with the stiff spring of thesis section 5.3, so friction matters in the tests.
-const STIFF: ThesisContact = ThesisContact {
-    tangential: CundallStrackLuding {
-        mu_static: 0.8,
-        mu_dynamic: 0.6,
-        stiffness: 1e5,
-        damping: 0.1,
-        slip: sablier::contact::SlipRule::Hysteresis,
-        rotation: sablier::contact::SpringRotation::KeepLength,
-        reference: sablier::contact::SpringReference::Relative,
-    },
-    ..ThesisContact::THESIS
-};
+/// The thesis law with the stiff spring of thesis §5.3 (k_t = 1e5 N/m), so friction matters in the tests.
+const STIFF: ThesisContact = ThesisContact::THESIS_STIFF;
 
 fn vec3(range: f64) -> impl Strategy<Value = Vec3> {
     (-range..range, -range..range, -range..range).prop_map(|(x, y, z)| Vec3::new(x, y, z))

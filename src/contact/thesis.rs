@@ -43,6 +43,15 @@ impl ThesisContact {
     };
 }
 
+impl ThesisContact {
+    /// [`ThesisContact::THESIS`] with the stiff spring of thesis §5.3, k_t = 1e5 N/m.
+    pub const THESIS_STIFF: Self = {
+        let mut law = Self::THESIS;
+        law.tangential.stiffness = 1e5;
+        law
+    };
+}
+
 /// The thesis' parameters ([`ThesisContact::THESIS`]).
 impl Default for ThesisContact {
     fn default() -> Self {
