@@ -598,6 +598,46 @@ fn chung_ooi_tests_1_and_3_with_hertz_mindlin() {
     }
 }
 
+/// A sphere of radius `r` (m) and `density` (kg/m³) meeting a plane at z = 0 with velocity
+/// `(v_t, 0, −v_n)` (m/s) and spin `(0, spin, 0)` (rad/s), no gravity, Verlet at 1/2000 of the Hertz
+/// collision time of modulus `y_star`: its velocity and spin once it has left the plane.
+fn oblique_impact<L: ContactLaw>(
+    law: L,
+    r: f64,
+    density: f64,
+    y_star: sablier::contact::EffectiveModulus,
+    v_t: f64,
+    v_n: f64,
+    spin: f64,
+) -> (sablier::Vec3, sablier::Vec3) {
+    use sablier::walls::{Wall, WallShape};
+    use sablier::{Particles, Vec3, World};
+    let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * density;
+    let dt = stability::hertz_collision_time(y_star, r, mass, v_n) / 2000.0;
+    let mut p = Particles::new(false);
+    p.push_sphere(
+        Vec3::new(0.0, 0.0, r + 5.0 * v_n * dt),
+        Vec3::new(v_t, 0.0, -v_n),
+        Vec3::new(0.0, spin, 0.0),
+        r,
+        density,
+    )
+    .unwrap();
+    let plane = Wall::new("plane", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() });
+    let mut w = World::new(p, vec![plane], law, Vec3::zeros(), dt, Integrator::VelocityVerlet, 0.1 * r).unwrap();
+    let mut touched = false;
+    for _ in 0..100_000 {
+        w.step().unwrap();
+        let gap = w.particles.position[0].z - r;
+        touched |= gap < 0.0;
+        if touched && gap > 0.0 {
+            break;
+        }
+    }
+    assert!(touched && w.particles.velocity[0].z > 0.0, "no rebound");
+    (w.particles.velocity[0], w.particles.omega[0])
+}
+
 /// Chung & Ooi's test 4 in its gross-sliding range, with Hertz-Mindlin: an aluminium-oxide sphere
 /// (380 GPa, ν = 0.23, 4000 kg/m³, R = 2.5 mm, μ = 0.092) meets a rigid plane at 3.9 m/s and an
 /// incident angle θ from the normal (Yade's Test4.py gives these values, with e_n = 0.98; the
@@ -610,51 +650,35 @@ fn chung_ooi_tests_1_and_3_with_hertz_mindlin() {
 /// still a quarter of the incident tangential speed, so the sliding holds throughout): e_t to 1e-3
 /// (measured 1e-5); ω to 2e-3, because our torque's lever is the distance to the contact point,
 /// R − ξ/2 (docs/model.md §5), where the theory takes R: ω comes out low by the force-weighted
-/// ξ/2R, measured 9.9e-4 at 40° (v_n = 3.0 m/s) down to 1.8e-4 at 85°. The smaller angles, where
-/// the Mindlin spring sticks and the theory needs Maw et al.'s compliance solution, are to come
-/// (issue 22).
+/// ξ/2R, measured 9.9e-4 at 40° (v_n = 3.0 m/s) down to 1.8e-4 at 85°, and 1.3e-3 in the cases at
+/// a fixed normal speed of 3.9 m/s with v_t/v_n = 0.8-5 (the same impulse balance, checked beside
+/// the test's own angles). The smaller angles, where the Mindlin spring sticks and the theory
+/// needs Maw et al.'s compliance solution, are to come (issue 22).
 #[test]
 fn chung_ooi_test_4_gross_sliding_with_hertz_mindlin() {
     use sablier::contact::{EffectiveModulus, HertzMindlin, Material};
-    use sablier::walls::{Wall, WallShape};
-    use sablier::{Particles, Vec3, World};
     let (r, density, speed, mu, e_n): (f64, f64, f64, f64, f64) = (2.5e-3, 4000.0, 3.9, 0.092, 0.98);
-    let m = Material { young: 3.8e11, poisson: 0.23 };
-    let law = HertzMindlin::of_pair(m, None, e_n, mu, true);
-    let mass = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * density;
+    let law = HertzMindlin::of_pair(Material { young: 3.8e11, poisson: 0.23 }, None, e_n, mu, true);
     let y_star = EffectiveModulus(3.8e11 / (1.0 - 0.23 * 0.23));
-    for deg in [40.0f64, 50.0, 60.0, 70.0, 85.0] {
-        let theta = deg.to_radians();
-        let (v_t, v_n) = (speed * theta.sin(), speed * theta.cos());
-        let tc = stability::hertz_collision_time(y_star, r, mass, v_n);
-        let dt = tc / 2000.0;
-        let mut p = Particles::new(false);
-        p.push_sphere(Vec3::new(0.0, 0.0, r + 5.0 * v_n * dt), Vec3::new(v_t, 0.0, -v_n), Vec3::zeros(), r, density)
-            .unwrap();
-        let plane = Wall::new("plane", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() });
-        let mut w = World::new(p, vec![plane], law, Vec3::zeros(), dt, Integrator::VelocityVerlet, 0.1 * r).unwrap();
-        let mut touched = false;
-        for _ in 0..100_000 {
-            w.step().unwrap();
-            let gap = w.particles.position[0].z - r;
-            touched |= gap < 0.0;
-            if touched && gap > 0.0 {
-                break;
-            }
-        }
-        let (v, omega) = (w.particles.velocity[0], w.particles.omega[0]);
+    let test4 = [40.0f64, 50.0, 60.0, 70.0, 85.0].map(|deg| {
+        let t = deg.to_radians();
+        (format!("θ = {deg}°"), speed * t.sin(), speed * t.cos())
+    });
+    let fixed_normal =
+        [0.8, 1.5, 3.0, 5.0].map(|ratio| (format!("v_n = {speed} m/s, v_t/v_n = {ratio}"), ratio * speed, speed));
+    for (name, v_t, v_n) in test4.into_iter().chain(fixed_normal) {
+        let (v, omega) = oblique_impact(law, r, density, y_star, v_t, v_n, 0.0);
         let measured_e_n = v.z / v_n;
         let e_t = v.x / v_t;
-        let expect_e_t = 1.0 - mu * (1.0 + measured_e_n) / theta.tan();
+        let expect_e_t = 1.0 - mu * (1.0 + measured_e_n) * v_n / v_t;
         let expect_omega = 2.5 * mu * (1.0 + measured_e_n) * v_n / r;
         println!(
-            "θ = {deg}°: e_n {measured_e_n:.5}, e_t {e_t:.5} (theory {expect_e_t:.5}), ω {:.3} rad/s (theory {expect_omega:.3}), end slip {:.4} m/s",
+            "{name}: e_n {measured_e_n:.5}, e_t {e_t:.5} (theory {expect_e_t:.5}), ω {:.3} rad/s (theory {expect_omega:.3}), end slip {:.4} m/s",
             omega.y,
             v.x - r * omega.y
         );
-        assert!(touched && v.z > 0.0, "θ = {deg}°: no rebound");
-        assert!((e_t / expect_e_t - 1.0).abs() < 1e-3, "θ = {deg}°: e_t {e_t} against {expect_e_t}");
-        assert!((omega.y / expect_omega - 1.0).abs() < 2e-3, "θ = {deg}°: ω {} against {expect_omega}", omega.y);
-        assert!(v.x - r * omega.y > 0.0, "θ = {deg}°: the contact stopped sliding");
+        assert!((e_t / expect_e_t - 1.0).abs() < 1e-3, "{name}: e_t {e_t} against {expect_e_t}");
+        assert!((omega.y / expect_omega - 1.0).abs() < 2e-3, "{name}: ω {} against {expect_omega}", omega.y);
+        assert!(v.x - r * omega.y > 0.0, "{name}: the contact stopped sliding");
     }
 }
