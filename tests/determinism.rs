@@ -174,3 +174,36 @@ fn run_steps_gives_the_bits_of_single_steps() {
         compare(liggghts, Integrator::VelocityVerlet, threads);
     }
 }
+
+/// Hertz-Mindlin with two materials (grains and walls, so the wall law differs from the pair law):
+/// the same bits on 1, 2 and 3 threads over 400 steps of the packed box, rebuilds and re-sorting
+/// included.
+#[test]
+fn hertz_mindlin_with_materials_gives_the_same_bits_on_any_thread_count() {
+    use sablier::contact::{HertzMindlinKeys, LawKeys};
+    use sablier::integrate::Integrator;
+    use sablier::{Vec3, World};
+    let keys = HertzMindlinKeys { wall_young: Some(2e9), wall_restitution: Some(0.8), ..HertzMindlinKeys::default() };
+    let (law, wall_law) = keys.laws();
+    assert_ne!(law, wall_law);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let (p, walls) = sablier::testing::packed_box(3_000, 11);
+        let mut w = World::new(p, walls, law, Vec3::new(0.0, 0.0, -10.0), 2e-6, Integrator::VelocityVerlet, 2e-5)
+            .unwrap()
+            .with_wall_law(wall_law);
+        w.sort_grains = true;
+        pool.install(|| w.run_steps(400)).unwrap();
+        assert!(w.neighbours.builds >= 4 && w.contact_count() > 1_000, "{threads} threads: rebuilds and contacts");
+        let p = &w.particles;
+        p.position
+            .iter()
+            .chain(&p.velocity)
+            .chain(&p.omega)
+            .flat_map(|v| [v.x, v.y, v.z])
+            .map(f64::to_bits)
+            .collect::<Vec<_>>()
+    };
+    let one = run(1);
+    assert!(one == run(2) && one == run(3), "thread counts differ");
+}
