@@ -16,9 +16,10 @@
 //! ([`super::thesis_report`]); `sablier study report` rewrites it alone.
 //!
 //! The protocol ([`PROTOCOL`]) is the scenes' thesis parameters with: velocity Verlet at the
-//! advised time step instead of Gear-5 at 1e-6 s (docs/performance.md: the advised step of these
-//! grains, 7.669e-6 s, keeps the hopper's rate and profiles within their error bars; 7.7× fewer
-//! steps), 5 s of steady discharge after the 0.5 s transient (the thesis averages over 5-10 s,
+//! advised time step instead of Gear-5 at 1e-6 s (7.7× fewer steps; docs/performance.md found the
+//! advised step, 7.669e-6 s, within the error bars on the small hopper, but on the D = 8R thesis case
+//! Gear-5 at 1e-6 s gives a 14 % lower rate and an upper-half I_LMF lower by 0.19, docs/thesis-factors.md
+//! item 10: the matrix carries that systematic difference until it is resolved), 5 s of steady discharge after the 0.5 s transient (the thesis averages over 5-10 s,
 //! §5.1), and snapshots reduced to what the analyses read (no spins, none while settling).
 
 use sablier::Error;
