@@ -107,6 +107,16 @@ fn lane(v: &GrainView) -> LaneBody<f64> {
     LaneBody { x: V3::splat(&v.x), r: v.r, v: V3::splat(&v.v), m: v.m, w: V3::splat(&v.w) }
 }
 
+/// The contact of pair slot `pr` at the last force evaluation (its views; no contact-point rate).
+fn pair_at<L: ContactLaw>(world: &World<L>, pr: &[u32; 2]) -> kernel::geometry::PairContact<f64> {
+    kernel::geometry::sphere_sphere(&lane(&world.views[pr[0] as usize]), &lane(&world.views[pr[1] as usize]), false)
+}
+
+/// The contact geometry of grain-wall slot `pr` at the last force evaluation, if touching.
+fn wall_at<L: ContactLaw>(world: &World<L>, pr: &[u32; 2]) -> Option<(crate::contact::ContactGeometry, f64)> {
+    kernel::wall_geometry(&world.wall_law, &world.views[pr[0] as usize], &world.shapes[pr[1] as usize])
+}
+
 /// Values per slot before a neighbour rebuild, moved to the slots after it: the same pair (or
 /// grain-wall pair) keeps its value, a new one gets `fresh`.
 fn remap<T: Copy>(before: &[[u32; 2]], values: &[T], after: &[[u32; 2]], fresh: T) -> Vec<T> {
@@ -151,11 +161,7 @@ impl EnergyLedger {
             .enumerate()
             .map(|(s, p)| {
                 let h = history(&nl.pair_history, s);
-                let c = kernel::geometry::sphere_sphere(
-                    &lane(&world.views[p[0] as usize]),
-                    &lane(&world.views[p[1] as usize]),
-                    false,
-                );
+                let c = pair_at(world, p);
                 if c.touching { world.law.spring_energy(c.geometry.r_eff, c.geometry.overlap, &h.spring) } else { 0.0 }
             })
             .collect();
@@ -165,8 +171,7 @@ impl EnergyLedger {
             .enumerate()
             .map(|(s, p)| {
                 let h = history(&nl.wall_history, s);
-                match kernel::wall_geometry(&world.wall_law, &world.views[p[0] as usize], &world.shapes[p[1] as usize])
-                {
+                match wall_at(world, p) {
                     Some((g, _)) => world.wall_law.spring_energy(g.r_eff, g.overlap, &h.spring),
                     None => 0.0,
                 }
@@ -191,19 +196,13 @@ impl EnergyLedger {
         }
         let nl = &world.neighbours;
         for pr in &nl.pairs {
-            let c = kernel::geometry::sphere_sphere(
-                &lane(&world.views[pr[0] as usize]),
-                &lane(&world.views[pr[1] as usize]),
-                false,
-            );
+            let c = pair_at(world, pr);
             if c.touching {
                 e.normal_elastic += world.law.normal_potential(c.geometry.r_eff, c.geometry.overlap);
             }
         }
         for pr in &nl.wall_pairs {
-            if let Some((g, _)) =
-                kernel::wall_geometry(&world.wall_law, &world.views[pr[0] as usize], &world.shapes[pr[1] as usize])
-            {
+            if let Some((g, _)) = wall_at(world, pr) {
                 e.normal_elastic += world.wall_law.normal_potential(g.r_eff, g.overlap);
             }
         }
