@@ -84,12 +84,15 @@ enum Command {
         #[arg(long, default_value_t = 2.0, requires = "factors")]
         span: f64,
     },
-    /// Cross-validation against a peer code: `sablier validate liggghts collisions [--live]`.
+    /// Cross-validation against a peer code, `sablier validate liggghts collisions [--live]`, and
+    /// the benchmark tests of Chung & Ooi (2011), `sablier validate benchmarks [--live]`.
     Validate {
-        /// The peer code: `liggghts`.
+        /// `liggghts` (the peer code) or `benchmarks` (Chung & Ooi's tests 1-8 against their
+        /// theory and LIGGGHTS).
         code: String,
-        /// The case family: `collisions`, `incline`, `hopper` (settling, discharge and run time of
-        /// 3,000 grains, about 30 min), or `all`.
+        /// For `liggghts`, the case family: `collisions`, `incline`, `clumps`, `hopper`
+        /// (settling, discharge and run time of 3,000 grains, about 30 min), or `all`.
+        #[arg(default_value = "all")]
         case: String,
         /// Re-run LIGGGHTS (it must be installed) and compare with its fresh results, and check
         /// that they equal the stored ones.

@@ -11,8 +11,14 @@ type Compare = Box<dyn Fn(&Reference) -> Result<Vec<crate::validate::liggghts::R
 
 pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: bool) -> Result<i32, Error> {
     use crate::validate::liggghts;
+    if code == "benchmarks" {
+        if case != "all" {
+            return Err(Error::invalid("case", case, "all (the benchmarks run as one family)"));
+        }
+        return benchmarks(live, store);
+    }
     if code != "liggghts" {
-        return Err(Error::invalid("code", code, "liggghts"));
+        return Err(Error::invalid("code", code, "liggghts or benchmarks"));
     }
     let families: &[&str] = match case {
         "all" => &["collisions", "incline", "clumps", "hopper"],
@@ -144,6 +150,72 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
     Ok(if failures == 0 { 0 } else { 1 })
 }
 
+/// `sablier validate benchmarks`: Chung & Ooi's tests 1-8 ([`crate::validate::benchmarks`]) in
+/// sablier against their theory, and against LIGGGHTS (stored, or live with `--live`); the tables
+/// and plots in validation/results/ with `--store` (else runs/validate/). Exit status 1 when a row
+/// differs.
+fn benchmarks(live: bool, store: bool) -> Result<i32, Error> {
+    use crate::validate::{benchmarks as b, liggghts};
+    let cases = b::benchmark_cases();
+    println!(
+        "Chung & Ooi tests 1-8: {} cases in sablier (Hertz-Mindlin, velocity Verlet, 2000 steps per collision)",
+        cases.len()
+    );
+    let ours = b::run_all(&cases)?;
+    let theory: Vec<b::TheoryRow> = ours.iter().flat_map(|(_, rows)| rows.iter().cloned()).collect();
+    let table = b::theory_markdown(&theory);
+    let bad = theory.iter().filter(|r| !r.agrees()).count();
+    let worst =
+        |q: &dyn Fn(&b::TheoryRow) -> bool| theory.iter().filter(|r| q(r)).map(|r| r.difference).fold(0.0, f64::max);
+    println!(
+        "theory: {} of {} rows agree; largest differences: Hertz {:.2e}, impulse Δv {:.2e}, impulse Δω {:.2e}",
+        theory.len() - bad,
+        theory.len(),
+        worst(&|r| r.test <= 3),
+        worst(&|r| r.quantity.starts_with("Δv")),
+        worst(&|r| r.quantity.starts_with("Δω")),
+    );
+    let dir = Path::new(if store { "validation/results" } else { "runs/validate" });
+    std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+    sablier::io::write_atomic(&dir.join("benchmarks_theory.md"), table.as_bytes())?;
+    let work = Path::new("validation/scratch/benchmarks").to_path_buf();
+    let live_cases = cases.clone();
+    let live_run = move || -> Result<(Reference, String), Error> {
+        let mut rows = Vec::new();
+        let mut version = String::new();
+        for bench in &live_cases {
+            let (r, v) = liggghts::run_liggghts(&bench.case, &work.join(&bench.case.name))?;
+            version = v;
+            rows.extend(r.quantities().into_iter().map(|(q, x)| (bench.case.name.clone(), q, x)));
+        }
+        Ok((rows, version))
+    };
+    let compare_cases = cases.clone();
+    let results: std::cell::RefCell<Vec<b::Outcome>> = Default::default();
+    let compare = |reference: &Reference| -> Result<Vec<liggghts::Row>, Error> {
+        let mut rows = Vec::new();
+        let mut out = results.borrow_mut();
+        out.clear();
+        for (bench, (mine, _)) in compare_cases.iter().zip(&ours) {
+            rows.extend(b::compare_liggghts(bench, mine, reference));
+            let lig = liggghts::CollisionResult::from_reference(&bench.case.name, reference);
+            out.push((
+                bench.clone(),
+                b::outcomes(bench, mine),
+                lig.map(|l| b::outcomes(bench, &l)),
+                b::theory_outcomes(bench, mine),
+            ));
+        }
+        Ok(rows)
+    };
+    let peer_bad = validate_family("benchmarks", live, store, &live_run, &compare)?;
+    let results = results.into_inner();
+    sablier::io::write_atomic(&dir.join("benchmarks.csv"), b::results_csv(&results).as_bytes())?;
+    let files = b::plots(&results, dir)?;
+    println!("theory table, results and {} plots in {}/", files.len(), dir.display());
+    Ok(if bad + peer_bad == 0 { 0 } else { 1 })
+}
+
 /// Compare one case family with LIGGGHTS (stored or live); returns the number of failures.
 fn validate_family(
     family: &str,
@@ -156,8 +228,11 @@ fn validate_family(
     let reference_path = PathBuf::from(format!("reference-data/liggghts/{family}.csv"));
     let stored = match std::fs::read_to_string(&reference_path) {
         Ok(t) => liggghts::read_reference(&t),
-        Err(e) if live && store => {
-            let _ = e;
+        Err(_) if live => {
+            println!(
+                "{family}: no stored LIGGGHTS reference yet ({}); store one with --live --store",
+                reference_path.display()
+            );
             Vec::new()
         }
         Err(e) => return Err(Error::Io { path: reference_path.display().to_string(), source: e }),

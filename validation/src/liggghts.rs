@@ -10,7 +10,7 @@
 //! `zplane` wall), head-on and oblique, with spin; compared: the velocities and angular velocities
 //! after the collision and the contact duration.
 
-use sablier::contact::LiggghtsHertzHistory;
+use sablier::contact::{HertzMindlin, LiggghtsHertzHistory, Material};
 use sablier::integrate::Integrator;
 use sablier::walls::{Wall, WallShape};
 use sablier::{Error, Particles, Vec3, World};
@@ -47,13 +47,25 @@ pub struct CollisionCase {
     pub restitution: f64,
     /// Friction coefficient.
     pub friction: f64,
-    /// Density (kg/m³).
+    /// Density of sphere 1 (kg/m³).
     pub density: f64,
+    /// Density of sphere 2 (kg/m³).
+    pub density2: f64,
+    /// The plane's own material, Young's modulus (Pa) and Poisson ratio (LIGGGHTS atom type 2);
+    /// `None`: the spheres' material (type 1). A modulus of [`RIGID`] is the rigid plane: in
+    /// sablier exactly (`wall_young` unset, [`HertzMindlin::of_pair`]), in LIGGGHTS to rounding
+    /// (its share of `1/Y*` is 1e-19 of the sphere's).
+    pub wall_material: Option<(f64, f64)>,
+    /// Clip the normal force at zero (LIGGGHTS `limitForce on`).
+    pub limit_force: bool,
     /// Time step (s).
     pub dt: f64,
     /// Steps to run.
     pub steps: u64,
 }
+
+/// The Young's modulus (Pa) that stands for a rigid plane ([`CollisionCase::wall_material`]).
+pub const RIGID: f64 = 1e30;
 
 /// What a collision case yields: the state after it and the contact duration.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,9 +80,28 @@ pub struct CollisionResult {
     pub w2: Vec3,
     /// Contact duration (s), from the first to the last step in contact, interpolated.
     pub duration: f64,
+    /// Largest overlap (m), the deepest gap of the steps (not among [`Self::quantities`]).
+    pub max_overlap: f64,
 }
 
 impl CollisionResult {
+    /// The result of case `case` in a stored reference table (the rows of [`Self::quantities`]),
+    /// if every quantity is there; its `max_overlap` is not stored (NaN).
+    pub fn from_reference(case: &str, reference: &[(String, String, f64)]) -> Option<Self> {
+        let get = |q: &str| reference.iter().find(|(c, n, _)| c == case && n == q).map(|r| r.2);
+        let vec = |name: &str| {
+            Some(Vec3::new(get(&format!("{name}x"))?, get(&format!("{name}y"))?, get(&format!("{name}z"))?))
+        };
+        Some(Self {
+            v1: vec("v1")?,
+            w1: vec("w1")?,
+            v2: vec("v2")?,
+            w2: vec("w2")?,
+            duration: get("duration")?,
+            max_overlap: f64::NAN,
+        })
+    }
+
     /// The compared quantities as (name, value) pairs, in a fixed order.
     pub fn quantities(&self) -> Vec<(String, f64)> {
         let mut q = Vec::new();
@@ -103,6 +134,9 @@ pub fn collision_cases() -> Vec<CollisionCase> {
         restitution: 0.5,
         friction: 0.6,
         density: 8000.0,
+        density2: 8000.0,
+        wall_material: None,
+        limit_force: false,
         dt: 1e-7,
         steps: 20_000,
     };
@@ -152,20 +186,26 @@ pub fn collision_cases() -> Vec<CollisionCase> {
 /// The LIGGGHTS data file of a collision case (`read_data`, atom style granular): the spheres
 /// with their diameters, densities, positions, velocities and angular velocities.
 pub fn collision_data(c: &CollisionCase) -> String {
-    let mut atoms = vec![(c.x1, c.r1, c.v1, c.w1)];
+    let mut atoms = vec![(c.x1, c.r1, c.v1, c.w1, c.density)];
     if let Some(r2) = c.r2 {
-        atoms.push((c.x2, r2, c.v2, c.w2));
+        atoms.push((c.x2, r2, c.v2, c.w2, c.density2));
     }
+    // A box of ±5 cm, or three times the spheres' size for larger spheres (fixed boundaries).
+    let half = 0.05f64.max(3.0 * (c.r1 + c.r2.unwrap_or(c.r1)));
+    let types = if c.wall_material.is_some() { 2 } else { 1 };
     let mut s = format!(
-        "sablier harness, case {}\n\n{} atoms\n1 atom types\n\n-0.05 0.05 xlo xhi\n-0.05 0.05 ylo yhi\n-0.05 0.05 zlo zhi\n\nAtoms\n\n",
+        "sablier harness, case {}\n\n{} atoms\n{types} atom types\n\n{} {half} xlo xhi\n{} {half} ylo yhi\n{} {half} zlo zhi\n\nAtoms\n\n",
         c.name,
-        atoms.len()
+        atoms.len(),
+        -half,
+        -half,
+        -half,
     );
-    for (k, (x, r, _, _)) in atoms.iter().enumerate() {
-        let _ = writeln!(s, "{} 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", k + 1, 2.0 * r, c.density, x.x, x.y, x.z);
+    for (k, (x, r, _, _, density)) in atoms.iter().enumerate() {
+        let _ = writeln!(s, "{} 1 {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", k + 1, 2.0 * r, density, x.x, x.y, x.z);
     }
     s += "\nVelocities\n\n";
-    for (k, (_, _, v, w)) in atoms.iter().enumerate() {
+    for (k, (_, _, v, w, _)) in atoms.iter().enumerate() {
         let _ = writeln!(s, "{} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e} {:.17e}", k + 1, v.x, v.y, v.z, w.x, w.y, w.z);
     }
     s
@@ -178,20 +218,40 @@ pub fn collision_input(c: &CollisionCase) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# sablier LIGGGHTS harness, case {} (written by crate::validate::liggghts)", c.name);
     s += "atom_style granular\natom_modify map array\nboundary f f f\nnewton off\ncommunicate single vel yes\nunits si\n";
+    let (young, poisson, types) = match c.wall_material {
+        Some((y, nu)) => (format!("{:e} {y:e}", c.young), format!("{:e} {nu:e}", c.poisson), 2),
+        None => (format!("{:e}", c.young), format!("{:e}", c.poisson), 1),
+    };
+    if c.young.max(c.wall_material.map_or(0.0, |m| m.0)) > 1e9 {
+        // LIGGGHTS refuses moduli above 1 GPa in SI units unless told the particles are hard.
+        s += "hard_particles yes\n";
+    }
     s += "read_data data.case\n";
     s += "neighbor 0.002 bin\nneigh_modify delay 0\n";
-    let _ = writeln!(s, "fix m1 all property/global youngsModulus peratomtype {:e}", c.young);
-    let _ = writeln!(s, "fix m2 all property/global poissonsRatio peratomtype {:e}", c.poisson);
-    let _ = writeln!(s, "fix m3 all property/global coefficientRestitution peratomtypepair 1 {:e}", c.restitution);
-    let _ = writeln!(s, "fix m4 all property/global coefficientFriction peratomtypepair 1 {:e}", c.friction);
-    s += "pair_style gran model hertz tangential history\npair_coeff * *\n";
+    let pairs = |x: f64| vec![format!("{x:e}"); types * types].join(" ");
+    let _ = writeln!(s, "fix m1 all property/global youngsModulus peratomtype {young}");
+    let _ = writeln!(s, "fix m2 all property/global poissonsRatio peratomtype {poisson}");
+    let _ = writeln!(
+        s,
+        "fix m3 all property/global coefficientRestitution peratomtypepair {types} {}",
+        pairs(c.restitution)
+    );
+    let _ = writeln!(s, "fix m4 all property/global coefficientFriction peratomtypepair {types} {}", pairs(c.friction));
+    let model =
+        if c.limit_force { "model hertz tangential history limitForce on" } else { "model hertz tangential history" };
+    let _ = writeln!(s, "pair_style gran {model}\npair_coeff * *");
     let _ = writeln!(s, "timestep {:e}", c.dt);
     match c.r2 {
         Some(r2) => {
             let _ = writeln!(s, "variable gap equal sqrt((x[2]-x[1])^2+(y[2]-y[1])^2+(z[2]-z[1])^2)-{:e}", c.r1 + r2);
         }
         None => {
-            s += "fix wall all wall/gran model hertz tangential history primitive type 1 zplane 0.0\n";
+            // The wall takes its model keywords after the primitive.
+            let limit = if c.limit_force { " limitForce on" } else { "" };
+            let _ = writeln!(
+                s,
+                "fix wall all wall/gran model hertz tangential history primitive type {types} zplane 0.0{limit}"
+            );
             let _ = writeln!(s, "variable gap equal z[1]-{:e}", c.r1);
         }
     }
@@ -308,23 +368,35 @@ pub(crate) fn collision_result(log: &str, gaps: &str, dt: f64) -> Result<Collisi
     let gaps: Vec<f64> = gaps.lines().filter(|l| !l.starts_with('#')).filter_map(|l| l.trim().parse().ok()).collect();
     let vec = |k: usize| Vec3::new(v[k], v[k + 1], v[k + 2]);
     let (v2, w2) = if v.len() >= 12 { (vec(6), vec(9)) } else { (Vec3::zeros(), Vec3::zeros()) };
-    Ok(CollisionResult { v1: vec(0), w1: vec(3), v2, w2, duration: duration_from_gaps(&gaps, dt) })
+    let max_overlap = -gaps.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok(CollisionResult { v1: vec(0), w1: vec(3), v2, w2, duration: duration_from_gaps(&gaps, dt), max_overlap })
 }
 
-/// Run a collision case in sablier: the LIGGGHTS law, velocity Verlet, no gravity.
+/// Run a collision case in sablier: the LIGGGHTS law with the case's materials (Hertz-Mindlin,
+/// [`HertzMindlin::of_pair`]: the one-material LIGGGHTS law to rounding, and the plane's own
+/// material, [`RIGID`] exactly rigid), velocity Verlet, no gravity.
 pub fn run_sablier(c: &CollisionCase) -> Result<CollisionResult, Error> {
-    let law = LiggghtsHertzHistory::from_material(c.young, c.poisson, c.restitution, c.friction);
+    let grain = Material { young: c.young, poisson: c.poisson };
+    let wall = match c.wall_material {
+        Some((young, _)) if young >= RIGID => None,
+        Some((young, poisson)) => Some(Material { young, poisson }),
+        None => Some(grain),
+    };
+    let law = HertzMindlin::of_pair(grain, Some(grain), c.restitution, c.friction, c.limit_force);
+    let wall_law = HertzMindlin::of_pair(grain, wall, c.restitution, c.friction, c.limit_force);
     let mut p = Particles::new(false);
     p.push_sphere(c.x1, c.v1, c.w1, c.r1, c.density)?;
     let mut walls = Vec::new();
     match c.r2 {
         Some(r2) => {
-            p.push_sphere(c.x2, c.v2, c.w2, r2, c.density)?;
+            p.push_sphere(c.x2, c.v2, c.w2, r2, c.density2)?;
         }
         None => walls.push(Wall::new("plane", WallShape::Plane { point: Vec3::zeros(), normal: Vec3::z() })),
     }
-    let mut w = World::new(p, walls, law, Vec3::zeros(), c.dt, Integrator::VelocityVerlet, 2e-3)?;
-    let gap = |w: &World<LiggghtsHertzHistory>| match c.r2 {
+    let skin = 0.4 * c.r1.min(c.r2.unwrap_or(c.r1));
+    let mut w =
+        World::new(p, walls, law, Vec3::zeros(), c.dt, Integrator::VelocityVerlet, skin)?.with_wall_law(wall_law);
+    let gap = |w: &World<HertzMindlin>| match c.r2 {
         Some(r2) => (w.particles.position[1] - w.particles.position[0]).norm() - c.r1 - r2,
         None => w.particles.position[0].z - c.r1,
     };
@@ -339,7 +411,15 @@ pub fn run_sablier(c: &CollisionCase) -> Result<CollisionResult, Error> {
     })?;
     let p = &w.particles;
     let (v2, w2) = if c.r2.is_some() { (p.velocity[1], p.omega[1]) } else { (Vec3::zeros(), Vec3::zeros()) };
-    Ok(CollisionResult { v1: p.velocity[0], w1: p.omega[0], v2, w2, duration: duration_from_gaps(&gaps, c.dt) })
+    let max_overlap = -gaps.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok(CollisionResult {
+        v1: p.velocity[0],
+        w1: p.omega[0],
+        v2,
+        w2,
+        duration: duration_from_gaps(&gaps, c.dt),
+        max_overlap,
+    })
 }
 
 /// The stored LIGGGHTS results: `case,quantity,value` rows after `#` provenance lines (rows

@@ -1,6 +1,8 @@
 //! Cross-validation against peer codes. [`liggghts`]: the same cases in LIGGGHTS 3.8 and in sablier,
-//! side by side (`sablier validate liggghts CASE`).
+//! side by side (`sablier validate liggghts CASE`); [`benchmarks`]: the benchmark tests of Chung &
+//! Ooi (2011) against their theory and LIGGGHTS (`sablier validate benchmarks`).
 
+pub mod benchmarks;
 pub mod clumps;
 pub mod hopper;
 pub mod liggghts;
@@ -9,6 +11,16 @@ pub mod liggghts;
 /// integrator and time step, so they should agree to rounding; 1e-6 (the bound) leaves room
 /// for the order of floating-point operations.
 pub const COLLISION_TOLERANCE: f64 = 1e-6;
+
+/// Relative tolerance of the Chung & Ooi benchmark comparison on the tangential velocities and the
+/// spins (`sablier validate benchmarks`; the normal components and the duration keep
+/// [`COLLISION_TOLERANCE`]). The same law, integrator and step, but where a contact switches
+/// between sticking and sliding, `|k_t s|` equals `μ F_n` to rounding at some step, and the two codes
+/// (whose expressions round differently) may decide that step differently; one step of the 2000 of
+/// a collision carries at most 1/2000 of its tangential impulse, so 5e-4. Measured: 7.5e-6 at
+/// θ = 30-35° and 2.8e-7 at 5° in test 4 (the transitions), at most 1e-13 in every other case and
+/// for the normal components of the same cases.
+pub const STICK_SLIP_TOLERANCE: f64 = 5e-4;
 
 /// Relative tolerance of the incline comparison (positions relative to the distance travelled,
 /// velocities to the largest speed): the same law, integrator and time step, but LIGGGHTS finds the

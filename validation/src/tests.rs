@@ -308,3 +308,42 @@ fn fuzz_liggghts_outputs() {
     );
     assert!(frames > 0 && results > 0 && refused > 0, "the mutations must leave some inputs valid and spoil others");
 }
+
+/// Chung & Ooi's tests 1-8 with Hertz-Mindlin (`sablier validate benchmarks`,
+/// [`crate::validate::benchmarks`]): every case against its theory (Hertz's duration and peak
+/// overlap, the set restitution, impulse theory where the contact slides throughout, with the
+/// tolerances stated there) and against the stored LIGGGHTS 3.8 results of the same cases (same
+/// law, integrator and step: 1e-6 on the normal components and the duration, 5e-4 on the
+/// tangential ones for a stick-slip decision taken the other way, `STICK_SLIP_TOLERANCE`). The
+/// strongly damped impulse rows are information (`DAMPED_BELOW`): they must show the law's known
+/// excess of friction, 5-15 %, and LIGGGHTS must show the same, or the explanation is wrong.
+#[test]
+fn chung_ooi_benchmarks_match_theory_and_liggghts() {
+    use super::benchmarks as b;
+    let text = std::fs::read_to_string("reference-data/liggghts/benchmarks.csv").unwrap();
+    assert!(text.contains("LIGGGHTS-PUBLIC 3.8"), "provenance header names the LIGGGHTS version");
+    let reference = liggghts::read_reference(&text);
+    let cases = b::benchmark_cases();
+    assert_eq!(cases.iter().map(|c| c.test).collect::<std::collections::BTreeSet<_>>().len(), 8);
+    let (mut judged, mut information, mut peer) = (0, 0, 0);
+    for (bench, (ours, rows)) in cases.iter().zip(b::run_all(&cases).unwrap()) {
+        for r in &rows {
+            if r.information {
+                information += 1;
+                let excess = r.sablier / r.theory - 1.0;
+                assert!((0.05..0.15).contains(&excess), "{} {}: excess {excess}", r.case, r.quantity);
+            } else {
+                judged += 1;
+                assert!(r.agrees(), "{} {}: sablier {:e}, theory {:e}", r.case, r.quantity, r.sablier, r.theory);
+            }
+        }
+        let lig = b::compare_liggghts(bench, &ours, &reference);
+        assert_eq!(lig.len(), 13, "{}: every quantity has a LIGGGHTS value", bench.case.name);
+        for r in lig {
+            assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
+            peer += 1;
+        }
+    }
+    println!("{judged} theory rows agree, {information} information rows, {peer} LIGGGHTS rows agree");
+    assert!(judged >= 150 && information >= 60, "{judged} judged, {information} information rows");
+}
