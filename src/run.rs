@@ -189,7 +189,7 @@ impl<L: SceneLaw> Run<L> {
             scene.integrator(),
             scene.skin(),
         )?;
-        world = world.with_wall_law(wall_law);
+        world = world.with_wall_law(wall_law).with_rolling(scene.rolling.rolling());
         if let Some(c) = clumps {
             world = world.with_clumps(c)?;
         }

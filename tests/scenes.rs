@@ -405,7 +405,8 @@ fn shipped_scenes_are_valid() {
     assert!(count >= 14, "expected the thesis cases, found {count} scenes");
 }
 
-/// Checkpoint format 6 stores the scene as TOML text and no law: it reads back to the same run,
+/// Checkpoint format 7 (format 6 and the rolling springs) stores the scene as TOML text and no
+/// law: it reads back to the same run,
 /// its laws taken from its scene (a law changed in memory before writing comes back as the scene
 /// says); formats 1-2, 3 and 4 (the scene field by field) and 5 (the laws field by field) are refused
 /// with a message naming the sablier that reads them, and a later version is refused naming the
@@ -443,9 +444,16 @@ fn older_checkpoint_formats_are_refused_by_name() {
         };
         assert!(e.to_string().contains(&format!("format version {old}")) && e.to_string().contains(commit), "{e}");
     }
-    let v7 = header(7, &bincode::serialize(&run).unwrap());
-    let Err(e) = checkpoint::from_bytes::<ThesisContact>(&v7, "v7") else { panic!("a version 7 file must be refused") };
-    assert!(e.to_string().contains("versions 6 to 6"), "{e}");
+    // Format 6 (the run and the reach, written before rolling resistance) still reads, without
+    // rolling springs; a later version is refused naming the versions read.
+    let v6 = header(6, &bincode::serialize(&(&run, run.world.neighbours.reach())).unwrap());
+    let back = checkpoint::from_bytes::<ThesisContact>(&v6, "v6").unwrap();
+    assert_eq!(back.world.particles.position, run.world.particles.position);
+    assert_eq!(back.world.neighbours.reach(), run.world.neighbours.reach());
+    assert!(back.world.neighbours.pair_rolling.is_empty());
+    let v8 = header(8, &bincode::serialize(&run).unwrap());
+    let Err(e) = checkpoint::from_bytes::<ThesisContact>(&v8, "v8") else { panic!("a version 8 file must be refused") };
+    assert!(e.to_string().contains("versions 6 to 7"), "{e}");
 }
 
 /// Outside the library's own tests the list of laws holds the thesis, LIGGGHTS and Hertz-Mindlin laws (the
@@ -466,7 +474,10 @@ fn the_list_of_laws_outside_the_tests() {
 /// `v1.bin`-`v5.bin` were written on 2026-12-22 by the last sablier of each format (bb2ba8c,
 /// 37c6a08, 40784de, e59b15b, 7f881da, each built from its commit: the last checkpoint of a 60-grain
 /// run of its built-in scene with 0.2 s of discharge, 45-46 kB): each must be refused with a message
-/// that names its version and that commit.
+/// that names its version and that commit. `v7.bin` (format 7, the rolling springs after the run)
+/// is the same run with EPSD rolling resistance (μ_r = 0.1, `v7.scene.toml`), written on 2026-12-22
+/// by the engine of 2baafb3 plus the rolling resistance (`SABLIER_FAULT_WRITE=7:full sablier run
+/// v7.scene.toml`): it carries wound springs, and resumes to the bits of a fresh run too.
 #[test]
 fn stored_checkpoints_resume_or_are_refused() {
     let dir = std::path::Path::new("tests/data/checkpoints");
@@ -490,6 +501,10 @@ fn stored_checkpoints_resume_or_are_refused() {
         }
         let mut run = checkpoint::read::<ThesisContact>(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(run.world.time > 0.0 && !run.finished(), "{}: a run stopped half-way", path.display());
+        if version >= 7 {
+            let nl = &run.world.neighbours;
+            assert!(nl.pair_rolling.iter().chain(&nl.wall_rolling).any(|s| s.norm() > 0.0), "{name}: wound springs");
+        }
         while !run.finished() {
             run.steps(1000).unwrap();
         }
@@ -508,5 +523,5 @@ fn stored_checkpoints_resume_or_are_refused() {
             path.display()
         );
     }
-    assert_eq!(seen, 6, "a stored checkpoint of each version 1-6");
+    assert_eq!(seen, 7, "a stored checkpoint of each version 1-7");
 }

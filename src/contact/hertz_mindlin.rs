@@ -78,6 +78,10 @@ impl ContactLaw for HertzMindlin {
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, h: &mut LaneHistory<T>, dt: f64) -> (T, V3<T>) {
         self.0.force_lanes(g, h, dt)
     }
+    #[inline(always)]
+    fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        self.0.normal_stiffness_lanes(r_eff, overlap)
+    }
     fn with_friction(self, mu_static: f64, mu_dynamic: f64) -> Self {
         Self(self.0.with_friction(mu_static, mu_dynamic))
     }

@@ -65,6 +65,12 @@ impl ContactLaw for LiggghtsHertzHistory {
         (fn_, ft)
     }
 
+    /// `k_n = (4/3) Y* √(R* δ)`, the Hertz spring of LIGGGHTS' `hertz` model over δ.
+    #[inline(always)]
+    fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        T::splat(4.0 / 3.0 * self.y_star.0) * (r_eff * overlap).sqrt()
+    }
+
     fn with_friction(mut self, mu_static: f64, _mu_dynamic: f64) -> Self {
         self.mu = mu_static;
         self

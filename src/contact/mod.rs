@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod hertz_mindlin;
 pub mod liggghts;
 pub mod normal;
+pub mod rolling;
 pub mod tangential;
 pub mod thesis;
 #[cfg(test)]
@@ -27,6 +28,7 @@ pub use liggghts::{LiggghtsHertzHistory, LiggghtsKeys};
 pub use thesis::{ThesisContact, ThesisKeys};
 
 pub use normal::{EffectiveModulus, HertzCoefficient};
+pub use rolling::{Rolling, RollingKeys, RollingModel, RollingParams};
 pub use tangential::{CundallStrackLuding, SlipRule, SpringReference, SpringRotation, TangentialHistory};
 
 pub mod lanes;
@@ -137,6 +139,11 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
         ContactForce { normal, tangential: tangential.get(0) }
     }
 
+    /// The secant stiffness of the law's elastic normal force, `F_el/ξ` (N/m), per lane, at
+    /// `R*` `r_eff` (m) and overlap `overlap` (m): what the EPSD rolling spring scales with
+    /// ([`rolling`], Ai et al. 2011: `k_r = 2.25 k_n μ_r² R*²`).
+    fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T;
+
     /// Whether the law reads [`ContactGeometry::contact_point_velocity`]; the wall contacts compute
     /// it only then.
     #[inline]
@@ -166,6 +173,11 @@ impl ContactLaw for HertzFrictionless {
     #[inline(always)]
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, _h: &mut LaneHistory<T>, _dt: f64) -> (T, V3<T>) {
         (normal::hertz_elastic_lanes(self.e, g.r_eff, g.overlap), V3::zero())
+    }
+    /// `E √(R* ξ)`, eq. 4.13 over ξ.
+    #[inline(always)]
+    fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        T::splat(self.e.0) * (r_eff * overlap).sqrt()
     }
 }
 

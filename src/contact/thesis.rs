@@ -76,6 +76,12 @@ impl ContactLaw for ThesisContact {
         (fn_, ft)
     }
 
+    /// `E √(R* ξ)`: the elastic part of eq. 4.14 (eq. 4.13) over ξ.
+    #[inline(always)]
+    fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        T::splat(self.e.0) * (r_eff * overlap).sqrt()
+    }
+
     #[inline]
     fn reads_contact_point_velocity(&self) -> bool {
         self.tangential.reference == SpringReference::ContactPoint

@@ -19,6 +19,9 @@ impl ContactLaw for Toy {
     fn force_lanes<T: Lane>(&self, g: &LaneGeometry<T>, _h: &mut LaneHistory<T>, _dt: f64) -> (T, V3<T>) {
         (T::splat(self.stiffness) * g.overlap, V3::zero())
     }
+    fn normal_stiffness_lanes<T: Lane>(&self, _r_eff: T, _overlap: T) -> T {
+        T::splat(self.stiffness)
+    }
 }
 
 /// `F = k ξ`, `U = ½ k ξ²`; no spring.

@@ -9,7 +9,9 @@
 //! The payload of version 6 is the run, its scene as TOML text (so that a scene key added later
 //! reads back with its default), followed by the neighbour list's per-grain reach
 //! ([`crate::neighbour::NeighbourList::reach`]), which decides when the next rebuild comes and so
-//! must be restored for the same bits. The contact laws are not in it: a restored run takes them
+//! must be restored for the same bits. Version 7 adds after them the EPSD rolling springs of the
+//! pair and wall slots ([`crate::contact::rolling`]; empty without that model); a version-6 file,
+//! written before rolling resistance, reads as one without springs. The contact laws are not in it: a restored run takes them
 //! from its scene ([`crate::scene::Scene::laws`]), as [`Run::new`] does, so a law key added later
 //! does not change the format either. Older versions are refused with a message naming the last
 //! sablier that reads them: 1 (commit bb2ba8c, 2026-12-12) before grains were sorted by cell, 2
@@ -27,7 +29,7 @@ use crate::scene::{LawVisitor, SceneLaw, visit_tag};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SABLIER\0";
-const VERSION: u32 = 6;
+const VERSION: u32 = 7;
 /// The oldest format version this sablier reads.
 const OLDEST: u32 = 6;
 /// The last sablier commit that reads each older format, and what changed after it.
@@ -51,7 +53,9 @@ pub trait RunVisitor {
 
 /// The checkpoint bytes of a run.
 pub fn to_bytes<L: SceneLaw>(run: &Run<L>) -> Vec<u8> {
-    let payload = bincode::serialize(&(run, run.world.neighbours.reach())).expect("a run always serialises");
+    let nl = &run.world.neighbours;
+    let payload =
+        bincode::serialize(&(run, nl.reach(), &nl.pair_rolling, &nl.wall_rolling)).expect("a run always serialises");
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -127,13 +131,21 @@ pub fn from_bytes<L: SceneLaw>(bytes: &[u8], path: &str) -> Result<Run<L>, Error
     restore(payload, version, path)
 }
 
-/// The run of a payload of format `version` read from `path`: its scratch restored and its laws
-/// taken from its scene.
+/// The run of a payload of format `version` read from `path`: its scratch restored, its laws and
+/// rolling resistance taken from its scene.
 fn restore<L: SceneLaw>(payload: &[u8], version: u32, path: &str) -> Result<Run<L>, Error> {
-    debug_assert_eq!(version, VERSION);
+    debug_assert!((OLDEST..=VERSION).contains(&version));
     let bad = |what: String| Error::Checkpoint { path: path.to_string(), what };
-    let (mut r, reach): (Run<L>, Vec<f64>) =
-        bincode::deserialize(payload).map_err(|e| bad(format!("cannot decode the run ({e})")))?;
+    let decode = |e: bincode::Error| bad(format!("cannot decode the run ({e})"));
+    type Springs = Vec<crate::Vec3>;
+    let (mut r, reach, pair_rolling, wall_rolling): (Run<L>, Vec<f64>, Springs, Springs) = if version == 6 {
+        let (r, reach) = bincode::deserialize(payload).map_err(decode)?;
+        (r, reach, Vec::new(), Vec::new())
+    } else {
+        bincode::deserialize(payload).map_err(decode)?
+    };
+    r.world.neighbours.pair_rolling = pair_rolling;
+    r.world.neighbours.wall_rolling = wall_rolling;
     // A payload whose CRC holds may still disagree with itself (written by hand, or a bug): refuse
     // it here rather than index out of bounds in the first step.
     let n = r.world.particles.len();
@@ -146,6 +158,16 @@ fn restore<L: SceneLaw>(payload: &[u8], version: u32, path: &str) -> Result<Run<
     let (law, wall_law) = r.scene.laws::<L>().map_err(|e| bad(format!("its scene does not give its law ({e})")))?;
     r.world.law = law;
     r.world.wall_law = wall_law;
+    let rolling = r.scene.rolling.rolling();
+    let nl = &r.world.neighbours;
+    for (what, springs, slots) in
+        [("pair", nl.pair_rolling.len(), nl.pairs.len()), ("wall", nl.wall_rolling.len(), nl.wall_pairs.len())]
+    {
+        if rolling.has_spring() && version > 6 && springs != slots {
+            return Err(inconsistent(format!("{springs} rolling springs for {slots} {what} slots")));
+        }
+    }
+    r.world.set_rolling(rolling);
     r.world.neighbours.set_reach(reach);
     r.world.restore_scratch();
     r.world.keep_pair_forces = r.scene.output.grain_contacts;

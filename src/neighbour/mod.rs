@@ -38,6 +38,18 @@ pub struct NeighbourList {
     pub wall_pairs: Vec<[u32; 2]>,
     /// Tangential history of each grain-wall slot.
     pub wall_history: Vec<TangentialHistory>,
+    /// The EPSD rolling spring of each pair slot (N m, [`crate::contact::rolling`]); empty unless
+    /// [`Self::keep_rolling`]. Outside the serde form: a checkpoint writes it after the run
+    /// ([`crate::io::checkpoint`], format 7).
+    #[serde(skip)]
+    pub pair_rolling: Vec<Vec3>,
+    /// The EPSD rolling spring of each grain-wall slot (N m); as [`Self::pair_rolling`].
+    #[serde(skip)]
+    pub wall_rolling: Vec<Vec3>,
+    /// Keep and carry the rolling springs of the slots (set by [`crate::World::with_rolling`] for
+    /// a model with a spring). Not serialised.
+    #[serde(skip)]
+    pub keep_rolling: bool,
     /// For grain `p`, the pair slots that involve it are `incidence[incidence_start[p]..incidence_start[p+1]]`,
     /// each encoded as `2 * slot + side` (side 0: `p` is `i`, side 1: `p` is `j`), in increasing order.
     /// Only [`Self::forget_grain`] needs them (at a reinsertion), so they are built there, on demand,
@@ -125,42 +137,71 @@ struct Carry {
     pairs: Vec<[u32; 2]>,
     pair_start: Vec<u32>,
     pair_history: Vec<TangentialHistory>,
+    pair_rolling: Vec<Vec3>,
     wall_pairs: Vec<[u32; 2]>,
     wall_start: Vec<u32>,
     wall_history: Vec<TangentialHistory>,
+    wall_rolling: Vec<Vec3>,
 }
 
 impl Carry {
+    /// The old slot of the pair of grains `a` and `b` (old indices, either order), and whether
+    /// their order flipped (`a > b`); `None` if they were no pair.
+    fn pair_slot(&self, a: usize, b: usize) -> Option<(usize, bool)> {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        if lo + 1 < self.pair_start.len() {
+            for k in self.pair_start[lo] as usize..self.pair_start[lo + 1] as usize {
+                if self.pairs[k][1] as usize == hi {
+                    return Some((k, a > b));
+                }
+            }
+        }
+        None
+    }
+
     /// The history of the old pair of grains `a` and `b` (old indices, either order), in the
     /// orientation of `a` relative to `b`; new if they were no pair. A pair's spring is the
     /// displacement of its first grain (the lower index) relative to its second, so a pair whose
     /// order flips gets its spring negated, not reversed in effect.
     fn pair(&self, a: usize, b: usize) -> TangentialHistory {
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        if lo + 1 < self.pair_start.len() {
-            for k in self.pair_start[lo] as usize..self.pair_start[lo + 1] as usize {
-                if self.pairs[k][1] as usize == hi {
-                    let mut h = self.pair_history[k];
-                    if a > b {
-                        h.spring = -h.spring;
-                    }
-                    return h;
+        self.pair_slot(a, b).map_or(TangentialHistory::NEW, |(k, flipped)| {
+            let mut h = self.pair_history[k];
+            if flipped {
+                h.spring = -h.spring;
+            }
+            h
+        })
+    }
+
+    /// The rolling spring of the old pair of `a` and `b`, in the orientation of `a` relative to
+    /// `b` (negated when the order flips, as the tangential spring); zero if they were no pair.
+    fn pair_rolling(&self, a: usize, b: usize) -> Vec3 {
+        self.pair_slot(a, b).map_or(Vec3::zeros(), |(k, flipped)| {
+            let s = self.pair_rolling[k];
+            if flipped { -s } else { s }
+        })
+    }
+
+    /// The old slot of grain `a` (old index) with wall `w`, if there was one.
+    fn wall_slot(&self, a: usize, w: u32) -> Option<usize> {
+        if a + 1 < self.wall_start.len() {
+            for k in self.wall_start[a] as usize..self.wall_start[a + 1] as usize {
+                if self.wall_pairs[k][1] == w {
+                    return Some(k);
                 }
             }
         }
-        TangentialHistory::NEW
+        None
     }
 
     /// The history of the old slot of grain `a` (old index) with wall `w`; new if there was none.
     fn wall(&self, a: usize, w: u32) -> TangentialHistory {
-        if a + 1 < self.wall_start.len() {
-            for k in self.wall_start[a] as usize..self.wall_start[a + 1] as usize {
-                if self.wall_pairs[k][1] == w {
-                    return self.wall_history[k];
-                }
-            }
-        }
-        TangentialHistory::NEW
+        self.wall_slot(a, w).map_or(TangentialHistory::NEW, |k| self.wall_history[k])
+    }
+
+    /// The rolling spring of the old slot of grain `a` with wall `w`; zero if there was none.
+    fn wall_rolling(&self, a: usize, w: u32) -> Vec3 {
+        self.wall_slot(a, w).map_or(Vec3::zeros(), |k| self.wall_rolling[k])
     }
 }
 
@@ -188,6 +229,8 @@ impl NeighbourList {
         for (name, len, slots) in [
             ("pair history", self.pair_history.len(), self.pairs.len()),
             ("wall history", self.wall_history.len(), self.wall_pairs.len()),
+            ("pair rolling spring", self.pair_rolling.len(), self.pairs.len()),
+            ("wall rolling spring", self.wall_rolling.len(), self.wall_pairs.len()),
         ] {
             if len != 0 && len != slots {
                 return bad(format!("{len} {name} entries for {slots} slots"));
@@ -339,7 +382,40 @@ impl NeighbourList {
                 self.wall_history[k] = TangentialHistory::NEW;
             }
         }
+        if !self.pair_rolling.is_empty() {
+            if self.incidence_start.len() != n + 1 {
+                self.build_incidence(n);
+            }
+            if g + 1 < self.incidence_start.len() {
+                for k in self.incidence_start[g] as usize..self.incidence_start[g + 1] as usize {
+                    self.pair_rolling[(self.incidence[k] >> 1) as usize] = Vec3::zeros();
+                }
+            }
+        }
+        if g + 1 < self.wall_start.len() && !self.wall_rolling.is_empty() {
+            for k in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
+                self.wall_rolling[k] = Vec3::zeros();
+            }
+        }
         self.stale = true;
+    }
+
+    /// Size the rolling springs to the slots when `keep` (zero springs, for a list built before
+    /// the rolling resistance was set), or drop them without; a list that keeps them already
+    /// is left as it is.
+    pub fn ensure_rolling(&mut self, keep: bool) {
+        self.keep_rolling = keep;
+        if !keep {
+            self.pair_rolling.clear();
+            self.wall_rolling.clear();
+            return;
+        }
+        if self.pair_rolling.len() != self.pairs.len() {
+            self.pair_rolling = vec![Vec3::zeros(); self.pairs.len()];
+        }
+        if self.wall_rolling.len() != self.wall_pairs.len() {
+            self.wall_rolling = vec![Vec3::zeros(); self.wall_pairs.len()];
+        }
     }
 
     /// Rebuild the pair and wall lists from the current positions, carrying the history of pairs
@@ -399,20 +475,27 @@ impl NeighbourList {
     /// number of grains before any removal or reordering. None without history to carry (the law
     /// has none, or it was not kept).
     fn carry(&mut self, n: usize) -> Option<Carry> {
-        if !self.keep_history
-            || self.pair_history.len() != self.pairs.len()
-            || self.wall_history.len() != self.wall_pairs.len()
-        {
+        let history = self.keep_history
+            && self.pair_history.len() == self.pairs.len()
+            && self.wall_history.len() == self.wall_pairs.len();
+        let rolling = self.keep_rolling
+            && self.pair_rolling.len() == self.pairs.len()
+            && self.wall_rolling.len() == self.wall_pairs.len();
+        if !history && !rolling {
             return None;
         }
         self.ensure_pair_start(n);
+        let take_if = |keep: bool, v: &mut Vec<TangentialHistory>| if keep { std::mem::take(v) } else { Vec::new() };
+        let take_rolling_if = |keep: bool, v: &mut Vec<Vec3>| if keep { std::mem::take(v) } else { Vec::new() };
         Some(Carry {
             pairs: std::mem::take(&mut self.pairs),
             pair_start: std::mem::take(&mut self.pair_start),
-            pair_history: std::mem::take(&mut self.pair_history),
+            pair_history: take_if(history, &mut self.pair_history),
+            pair_rolling: take_rolling_if(rolling, &mut self.pair_rolling),
             wall_pairs: std::mem::take(&mut self.wall_pairs),
             wall_start: std::mem::take(&mut self.wall_start),
-            wall_history: std::mem::take(&mut self.wall_history),
+            wall_history: take_if(history, &mut self.wall_history),
+            wall_rolling: take_rolling_if(rolling, &mut self.wall_rolling),
         })
     }
 
@@ -443,13 +526,25 @@ impl NeighbourList {
         self.pair_history.clear();
         if self.keep_history {
             self.pair_history = match &carry {
-                Some(c) => self
+                Some(c) if c.pair_history.len() == c.pairs.len() => self
                     .pairs
                     .par_iter()
                     .with_min_len(PAR_MIN)
                     .map(|p| c.pair(old(p[0] as usize), old(p[1] as usize)))
                     .collect(),
-                None => vec![TangentialHistory::NEW; self.pairs.len()],
+                _ => vec![TangentialHistory::NEW; self.pairs.len()],
+            };
+        }
+        self.pair_rolling.clear();
+        if self.keep_rolling {
+            self.pair_rolling = match &carry {
+                Some(c) if c.pair_rolling.len() == c.pairs.len() => self
+                    .pairs
+                    .par_iter()
+                    .with_min_len(PAR_MIN)
+                    .map(|p| c.pair_rolling(old(p[0] as usize), old(p[1] as usize)))
+                    .collect(),
+                _ => vec![Vec3::zeros(); self.pairs.len()],
             };
         }
 
@@ -486,10 +581,22 @@ impl NeighbourList {
         self.wall_history.clear();
         if self.keep_history {
             self.wall_history = match &carry {
-                Some(c) => {
+                Some(c) if c.wall_history.len() == c.wall_pairs.len() => {
                     self.wall_pairs.par_iter().with_min_len(PAR_MIN).map(|p| c.wall(old(p[0] as usize), p[1])).collect()
                 }
-                None => vec![TangentialHistory::NEW; self.wall_pairs.len()],
+                _ => vec![TangentialHistory::NEW; self.wall_pairs.len()],
+            };
+        }
+        self.wall_rolling.clear();
+        if self.keep_rolling {
+            self.wall_rolling = match &carry {
+                Some(c) if c.wall_rolling.len() == c.wall_pairs.len() => self
+                    .wall_pairs
+                    .par_iter()
+                    .with_min_len(PAR_MIN)
+                    .map(|p| c.wall_rolling(old(p[0] as usize), p[1]))
+                    .collect(),
+                _ => vec![Vec3::zeros(); self.wall_pairs.len()],
             };
         }
 

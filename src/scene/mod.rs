@@ -71,6 +71,8 @@ pub struct Scene {
     pub geometry: Geometry,
     /// The contact law.
     pub model: Model,
+    /// Rolling resistance, for every law ([`crate::contact::rolling`]); none by default.
+    pub rolling: crate::contact::RollingKeys,
     /// Time integration.
     pub integration: Integration,
     /// Initial placement and settling with the orifice closed.
@@ -267,6 +269,7 @@ impl Default for Scene {
             fill: Fill::default(),
             discharge: Discharge::default(),
             output: Output::default(),
+            rolling: crate::contact::RollingKeys::default(),
         }
     }
 }

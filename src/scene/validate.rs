@@ -22,6 +22,7 @@ impl Scene {
             return Err(Error::invalid("grains.radius_tolerance", g.radius_tolerance, "0 <= tolerance < 0.5"));
         }
         self.validate_shape()?;
+        self.rolling.validate()?;
         let geo = &self.geometry;
         match geo.kind {
             GeometryKind::Hopper if !(geo.theta_deg > 0.0 && geo.theta_deg < 90.0) => {

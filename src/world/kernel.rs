@@ -4,6 +4,16 @@
 
 use super::*;
 pub(super) use crate::contact::geometry::{self, LaneBody};
+use crate::contact::rolling::{RollingInput, RollingKind, RollingParams};
+
+/// The moment of inertia about the contact point of two solid spheres, `1/I_r = Σ 1/(1.4 m R²)`
+/// (kg m², `I + m R² = 1.4 m R²`), per lane ([`crate::contact::rolling`]).
+#[inline(always)]
+fn contact_inertia<T: Lane>(a: &LaneBody<T>, b: &LaneBody<T>) -> T {
+    let ia = T::splat(1.4) * a.m * a.r * a.r;
+    let ib = T::splat(1.4) * b.m * b.r * b.r;
+    ia * ib / (ia + ib)
+}
 
 /// What a group of pair slots gives: force on `i` (N), torques on `i` and `j` (N m), per lane.
 pub(super) struct LaneOutput<T> {
@@ -21,15 +31,18 @@ pub(super) fn touching(a: &GrainView, b: &GrainView) -> bool {
 }
 
 /// The contacts between the grains `a` and `b` (one pair per lane): the contact geometry
-/// ([`geometry::sphere_sphere`]), the law's [`ContactLaw::force_lanes`], the torques, and per lane
-/// a zero result and a fresh history where the grains are apart (or coincide). No branches, so
-/// four lanes make vector code.
+/// ([`geometry::sphere_sphere`]), the law's [`ContactLaw::force_lanes`], the torques (with the
+/// rolling resistance `R` of parameters `rolling`, its spring `spring` in N m), and per lane a
+/// zero result and a fresh history where the grains are apart (or coincide). No branches, so four
+/// lanes make vector code.
 #[inline(always)]
-pub(super) fn pair_lanes<T: Lane, L: ContactLaw>(
+pub(super) fn pair_lanes<T: Lane, L: ContactLaw, R: RollingKind>(
     law: &L,
+    rolling: &RollingParams,
     a: &LaneBody<T>,
     b: &LaneBody<T>,
     h: &mut LaneHistory<T>,
+    spring: &mut V3<T>,
     dt: f64,
 ) -> LaneOutput<T> {
     let c = geometry::sphere_sphere(a, b, law.reads_contact_point_velocity());
@@ -44,31 +57,63 @@ pub(super) fn pair_lanes<T: Lane, L: ContactLaw>(
         h.spring = V3::select(touching, &hist.spring, &z);
         h.sliding = touching & hist.sliding;
     }
+    let (mut torque_i, mut torque_j) = (arm.scale(lever_i), arm.scale(lever_j));
+    if R::ACTIVE {
+        let input = RollingInput {
+            normal: &normal,
+            omega: a.w - b.w,
+            r_eff: g.r_eff,
+            normal_force: fn_,
+            stiffness: if R::SPRING { law.normal_stiffness_lanes(g.r_eff, g.overlap) } else { T::splat(0.0) },
+            inertia: if R::SPRING { contact_inertia(a, b) } else { T::splat(0.0) },
+        };
+        let mut s = *spring;
+        let m = R::torque(rolling, &input, &mut s, dt);
+        torque_i = torque_i + m;
+        torque_j = torque_j - m;
+        if R::SPRING {
+            *spring = V3::select(touching, &s, &z);
+        }
+    }
     LaneOutput {
         force: V3::select(touching, &force, &z),
-        torque_i: V3::select(touching, &arm.scale(lever_i), &z),
-        torque_j: V3::select(touching, &arm.scale(lever_j), &z),
+        torque_i: V3::select(touching, &torque_i, &z),
+        torque_j: V3::select(touching, &torque_j, &z),
     }
 }
 
-/// The contact between a grain (its packed view) and a static wall, if any; resets the history
-/// when apart.
+/// The contact between a grain (its packed view) and a static wall, if any, with the rolling
+/// resistance `R` of parameters `rolling` (its spring `spring`, N m; `ω_j = 0`,
+/// `I_r = 1.4 m R²`); resets the histories when apart.
 #[inline]
-pub(super) fn wall_contact<L: ContactLaw>(
+pub(super) fn wall_contact<L: ContactLaw, R: RollingKind>(
     law: &L,
+    rolling: &RollingParams,
     a: &GrainView,
     wall: &Option<PreparedShape>,
     hist: &mut TangentialHistory,
+    spring: &mut Vec3,
     dt: f64,
 ) -> SlotOut {
     let Some((g, lever)) = wall_geometry(law, a, wall) else {
         if L::HAS_HISTORY {
             *hist = TangentialHistory::NEW;
         }
+        if R::SPRING {
+            *spring = Vec3::zeros();
+        }
         return SlotOut::default();
     };
     let cf = law.force(&g, hist, dt);
-    SlotOut { force: cf.on_i(&g.normal), torque_i: g.normal.cross(&cf.tangential) * lever, torque_j: Vec3::zeros() }
+    let mut torque_i = g.normal.cross(&cf.tangential) * lever;
+    if R::ACTIVE {
+        let stiffness = if R::SPRING { law.normal_stiffness_lanes(g.r_eff, g.overlap) } else { 0.0 };
+        let inertia = 1.4 * a.m * a.r * a.r;
+        torque_i += crate::contact::rolling::torque::<R>(
+            rolling, &g.normal, &a.w, g.r_eff, cf.normal, stiffness, inertia, spring, dt,
+        );
+    }
+    SlotOut { force: cf.on_i(&g.normal), torque_i, torque_j: Vec3::zeros() }
 }
 
 /// The geometry of the contact between a grain (its packed view) and a static wall, and the

@@ -136,6 +136,13 @@ impl EnergyLedger {
                 "sphere grains in their original order (sort_grains off)",
             ));
         }
+        if world.rolling.model != crate::contact::RollingModel::None {
+            return Err(Error::invalid(
+                "energy ledger",
+                "rolling resistance",
+                "a world without rolling resistance (the ledger does not book its torque yet)",
+            ));
+        }
         if !world.initialised || world.views.len() != world.particles.len() {
             return Err(Error::invalid("energy ledger", "a world not yet stepped", "a world after its first step"));
         }

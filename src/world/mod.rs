@@ -127,6 +127,10 @@ pub struct World<L: ContactLaw> {
     /// e.g. a wall friction other than the grains'); not serialised.
     #[serde(skip)]
     pub wall_law: L,
+    /// The rolling resistance of grain-grain and grain-wall contacts ([`World::with_rolling`]);
+    /// none unless set. Not serialised: a run sets it from its scene, as the laws.
+    #[serde(skip)]
+    pub rolling: crate::contact::Rolling,
     /// Gravitational acceleration (m/s²); the thesis uses `(0, 0, −10)`.
     pub gravity: Vec3,
     /// Time step Δt (s).
@@ -199,6 +203,7 @@ impl<L: ContactLaw> World<L> {
             walls,
             law,
             wall_law: law,
+            rolling: crate::contact::Rolling::NONE,
             gravity,
             dt,
             time: 0.0,
@@ -220,6 +225,19 @@ impl<L: ContactLaw> World<L> {
     pub fn with_wall_law(mut self, wall_law: L) -> Self {
         self.wall_law = wall_law;
         self
+    }
+
+    /// Add the rolling resistance `rolling` ([`crate::contact::rolling`]) to every contact.
+    pub fn with_rolling(mut self, rolling: crate::contact::Rolling) -> Self {
+        self.set_rolling(rolling);
+        self
+    }
+
+    /// Set the rolling resistance (a restored run sets it again from its scene): the EPSD springs
+    /// are kept from then on, zero where the list has none yet.
+    pub fn set_rolling(&mut self, rolling: crate::contact::Rolling) {
+        self.rolling = rolling;
+        self.neighbours.ensure_rolling(rolling.has_spring());
     }
 
     /// Make the grains clump bodies with the members in `clumps` (one entry per grain, in grain
@@ -372,6 +390,7 @@ impl<L: ContactLaw> World<L> {
         let found = contact_forces(
             &self.law,
             &self.wall_law,
+            &self.rolling,
             self.dt,
             &mut self.particles,
             &self.walls,
@@ -457,6 +476,7 @@ impl<L: ContactLaw> World<L> {
         contact_forces(
             &self.law,
             &self.wall_law,
+            &self.rolling,
             self.dt,
             spheres,
             &self.walls,

@@ -6,6 +6,7 @@
 use super::kernel::*;
 use super::passes::*;
 use super::*;
+use crate::contact::rolling::{ConstantTorque, ElasticPlastic, NoRolling, Rolling, RollingKind, RollingModel};
 
 /// Pair slots sorted at a time by the contact sweep into those that touch and those that do not
 /// ([`Ctx::grains`]): a multiple of four, small enough for the two index buffers to stay in the
@@ -36,6 +37,8 @@ pub(super) struct Scratch<'a> {
 pub(super) struct Ctx<'a, L> {
     pub(super) law: &'a L,
     pub(super) wall_law: &'a L,
+    /// The rolling resistance: its model picks the sweep's copy once per slab ([`slab`]).
+    pub(super) rolling: &'a Rolling,
     pub(super) dt: f64,
     /// Read-only during the sweeps; a slab's views are rewritten by its finishing, which runs when
     /// no sweep reads them any more ([`contact_forces`]).
@@ -51,8 +54,12 @@ pub(super) struct Ctx<'a, L> {
 /// `i`), their wall slots, and their force and torque.
 pub(super) struct Slots<'a> {
     pub(super) pair_history: &'a mut [TangentialHistory],
+    /// The EPSD rolling springs of the pair slots (N m); empty without them.
+    pub(super) pair_rolling: &'a mut [Vec3],
     pub(super) pair_out: &'a mut [PairOut],
     pub(super) wall_history: &'a mut [TangentialHistory],
+    /// The EPSD rolling springs of the wall slots (N m); empty without them.
+    pub(super) wall_rolling: &'a mut [Vec3],
     pub(super) wall_out: &'a mut [SlotOut],
     pub(super) force: &'a mut [Vec3],
     pub(super) torque: &'a mut [Vec3],
@@ -64,7 +71,7 @@ pub(super) struct Slots<'a> {
 /// this slab or the next), each grain's own sum into it when it is done; with `keep`, every pair's
 /// result is also kept in its slot.
 #[inline(always)]
-pub(super) fn slab_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
+pub(super) fn slab_sweep<W: Wide, L: ContactLaw, R: RollingKind>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
     struct Slab<'s> {
         pair_out: &'s mut [PairOut],
         p0: usize,
@@ -95,28 +102,47 @@ pub(super) fn slab_sweep<W: Wide, L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize,
         }
     }
     let (p0, w0) = (c.pair_start[a] as usize, c.wall_start[a] as usize);
-    let Slots { pair_history, pair_out, wall_history, wall_out, force, torque } = s;
+    let Slots { pair_history, pair_rolling, pair_out, wall_history, wall_rolling, wall_out, force, torque } = s;
     let mut sink = Slab { pair_out, p0, force, torque, a, keep };
-    c.grains::<W>(a, b, pair_history, p0, wall_history, wall_out, w0, &mut sink);
+    let histories = Histories { pair: pair_history, pair_rolling, wall: wall_history, wall_rolling };
+    c.grains::<W, R>(a, b, histories, p0, wall_out, w0, &mut sink);
+}
+
+/// The history slices of a slab's slots: tangential and rolling, of its pair and wall slots.
+pub(super) struct Histories<'a> {
+    pub(super) pair: &'a mut [TangentialHistory],
+    pub(super) pair_rolling: &'a mut [Vec3],
+    pub(super) wall: &'a mut [TangentialHistory],
+    pub(super) wall_rolling: &'a mut [Vec3],
 }
 
 /// [`slab_sweep`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) fn slab_sweep_avx2<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
-    slab_sweep::<crate::contact::lanes::F4x, L>(c, a, b, keep, s)
+pub(super) fn slab_sweep_avx2<L: ContactLaw, R: RollingKind>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
+    slab_sweep::<crate::contact::lanes::F4x, L, R>(c, a, b, keep, s)
 }
 
 /// [`slab_sweep`], in its AVX2 copy when [`uses_avx2`]: the lanes in AVX registers instead of
-/// arrays (`sablier bench skip` shows the saving); the same operations, so the same bits.
+/// arrays (`sablier bench skip` shows the saving); the same operations, so the same bits. The
+/// rolling model picks the copy compiled for it (once per slab, not per contact).
 pub(super) fn slab<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
+    match c.rolling.model {
+        RollingModel::None => slab_of::<L, NoRolling>(c, a, b, keep, s),
+        RollingModel::Cdt => slab_of::<L, ConstantTorque>(c, a, b, keep, s),
+        RollingModel::Epsd => slab_of::<L, ElasticPlastic>(c, a, b, keep, s),
+    }
+}
+
+/// [`slab`] for the rolling model `R`.
+fn slab_of<L: ContactLaw, R: RollingKind>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s: Slots) {
     #[cfg(target_arch = "x86_64")]
     if uses_avx2() {
         // SAFETY: the processor supports AVX2 (checked just above).
-        unsafe { slab_sweep_avx2(c, a, b, keep, s) };
+        unsafe { slab_sweep_avx2::<L, R>(c, a, b, keep, s) };
         return;
     }
-    slab_sweep::<F4, L>(c, a, b, keep, s)
+    slab_sweep::<F4, L, R>(c, a, b, keep, s)
 }
 
 /// Where [`Ctx::grains`] hands its results.
@@ -155,17 +181,17 @@ impl<L: ContactLaw> Ctx<'_, L> {
     /// wall-output slices start at slots `p0` and `w0`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn grains<W: Wide>(
+    pub(super) fn grains<W: Wide, R: RollingKind>(
         &self,
         a: usize,
         b: usize,
-        pair_history: &mut [TangentialHistory],
+        histories: Histories,
         p0: usize,
-        wall_history: &mut [TangentialHistory],
         wall_out: &mut [SlotOut],
         w0: usize,
         sink: &mut impl Sink,
     ) {
+        let Histories { pair: pair_history, pair_rolling, wall: wall_history, wall_rolling } = histories;
         // Every view this slab reads lies within the views: its grains, and both grains of each of
         // its pair slots (checked here at once, in vector code, instead of at every read).
         let own = &self.pairs[self.pair_start[a] as usize..self.pair_start[b] as usize];
@@ -175,6 +201,8 @@ impl<L: ContactLaw> Ctx<'_, L> {
         let mut t = Vec3::zeros();
         // A law without history gets a scratch slot (never read): its history arrays are empty.
         let mut none = TangentialHistory::NEW;
+        // Likewise a scratch rolling spring, for a model without one.
+        let mut no_spring = Vec3::zeros();
         let mut g = a;
         // Close grain `g`: add its wall slots, hand its sum on, start the next from zero.
         macro_rules! finish {
@@ -182,8 +210,10 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 for slot in self.wall_start[g] as usize..self.wall_start[g + 1] as usize {
                     let wall = &self.walls[self.wall_pairs[slot][1] as usize];
                     let h = if L::HAS_HISTORY { &mut wall_history[slot - w0] } else { &mut none };
+                    let s = if R::SPRING { &mut wall_rolling[slot - w0] } else { &mut no_spring };
                     // SAFETY: a slab's sweep reads views no finishing writes meanwhile (`contact_forces`).
-                    let o = wall_contact(self.wall_law, unsafe { self.views.at(g) }, wall, h, self.dt);
+                    let view = unsafe { self.views.at(g) };
+                    let o = wall_contact::<L, R>(self.wall_law, &self.rolling.wall, view, wall, h, s, self.dt);
                     f += o.force;
                     t += o.torque_i;
                     wall_out[slot - w0] = o;
@@ -246,6 +276,9 @@ impl<L: ContactLaw> Ctx<'_, L> {
                 if L::HAS_HISTORY {
                     pair_history[s - p0] = TangentialHistory::NEW;
                 }
+                if R::SPRING {
+                    pair_rolling[s - p0] = Vec3::zeros();
+                }
                 sink.apart(s);
             }
             // Whole groups of four while slots remain to be sorted; the rest at the end, its last
@@ -271,7 +304,19 @@ impl<L: ContactLaw> Ctx<'_, L> {
                     let [sx, sy, sz, flag] = W::transpose([w(0), w(1), w(2), w(3)]);
                     h = LaneHistory { spring: V3::new(sx, sy, sz), sliding: flag.mask_of_word() };
                 }
-                let o = pair_lanes(self.law, &ai, &bj, &mut h, self.dt);
+                let mut spring = V3::<W>::zero();
+                if R::SPRING {
+                    for (k, &l) in ls.iter().enumerate() {
+                        spring.set(k, &pair_rolling[l - p0]);
+                    }
+                }
+                let o = pair_lanes::<W, L, R>(self.law, &self.rolling.pair, &ai, &bj, &mut h, &mut spring, self.dt);
+                if R::SPRING {
+                    // A padding lane rewrites its slot with the same value.
+                    for (k, &l) in ls.iter().enumerate() {
+                        pair_rolling[l - p0] = spring.get(k);
+                    }
+                }
                 if L::HAS_HISTORY {
                     // Back the same way; a padding lane rewrites its slot with the same value.
                     let rows = W::rows([h.spring.x, h.spring.y, h.spring.z, W::word_of_mask(h.sliding)]);
@@ -312,11 +357,15 @@ pub(super) struct Shared {
     pub(super) force: *mut Vec3,
     pub(super) torque: *mut Vec3,
     pub(super) pair_history: *mut TangentialHistory,
+    pub(super) pair_rolling: *mut Vec3,
     pub(super) pair_out: *mut PairOut,
     pub(super) wall_history: *mut TangentialHistory,
+    pub(super) wall_rolling: *mut Vec3,
     pub(super) wall_out: *mut SlotOut,
     /// Whether the history and pair-output arrays are there (not empty).
     pub(super) history: bool,
+    /// Whether the rolling-spring arrays are there (not empty).
+    pub(super) springs: bool,
     pub(super) keep: bool,
 }
 
@@ -337,9 +386,14 @@ impl Shared {
         let piece = |ptr: *mut TangentialHistory, lo: usize, hi: usize, there: bool| {
             if there { unsafe { std::slice::from_raw_parts_mut(ptr.add(lo), hi - lo) } } else { &mut [][..] }
         };
+        let springs = |ptr: *mut Vec3, lo: usize, hi: usize| {
+            if self.springs { unsafe { std::slice::from_raw_parts_mut(ptr.add(lo), hi - lo) } } else { &mut [][..] }
+        };
         unsafe {
             Slots {
                 pair_history: piece(self.pair_history, p0, p1, self.history),
+                pair_rolling: springs(self.pair_rolling, p0, p1),
+                wall_rolling: springs(self.wall_rolling, w0, w1),
                 pair_out: if self.keep {
                     std::slice::from_raw_parts_mut(self.pair_out.add(p0), p1 - p0)
                 } else {
@@ -379,6 +433,7 @@ impl Shared {
 pub(super) fn contact_forces<L: ContactLaw>(
     law: &L,
     wall_law: &L,
+    rolling: &Rolling,
     dt: f64,
     p: &mut Particles,
     walls: &[Wall],
@@ -398,6 +453,7 @@ pub(super) fn contact_forces<L: ContactLaw>(
     let n = p.len();
     nl.ensure_pair_start(n);
     nl.ensure_slabs(n);
+    nl.ensure_rolling(rolling.has_spring());
     let Scratch { pair_out, wall_out, views, shapes } = scratch;
     shapes.clear();
     shapes.extend(PreparedShape::of(walls));
@@ -416,8 +472,10 @@ pub(super) fn contact_forces<L: ContactLaw>(
     let NeighbourList {
         pairs,
         pair_history,
+        pair_rolling,
         wall_pairs,
         wall_history,
+        wall_rolling,
         pair_start,
         wall_start,
         slabs,
@@ -428,7 +486,7 @@ pub(super) fn contact_forces<L: ContactLaw>(
     } = &mut *nl;
     let tracker = tracks.then_some(Tracker { reference, reach, skin: *skin });
     let Particles { force, torque, .. } = &mut *p;
-    let ctx = Ctx { law, wall_law, dt, views, walls: shapes, pairs, pair_start, wall_pairs, wall_start };
+    let ctx = Ctx { law, wall_law, rolling, dt, views, walls: shapes, pairs, pair_start, wall_pairs, wall_start };
     let keep_pair_forces = how.keep_pair_forces;
     if keep_pair_forces {
         pair_out.resize(ctx.pairs.len(), PairOut::default());
@@ -441,14 +499,21 @@ pub(super) fn contact_forces<L: ContactLaw>(
         force: force.as_mut_ptr(),
         torque: torque.as_mut_ptr(),
         pair_history: pair_history.as_mut_ptr(),
+        pair_rolling: pair_rolling.as_mut_ptr(),
         pair_out: pair_out.as_mut_ptr(),
         wall_history: wall_history.as_mut_ptr(),
+        wall_rolling: wall_rolling.as_mut_ptr(),
         wall_out: wall_out.as_mut_ptr(),
         history: L::HAS_HISTORY,
+        springs: rolling.has_spring(),
         keep: keep_pair_forces,
     };
     debug_assert!(
         !L::HAS_HISTORY || (pair_history.len() == ctx.pairs.len() && wall_history.len() == ctx.wall_pairs.len())
+    );
+    assert!(
+        !rolling.has_spring() || (pair_rolling.len() == ctx.pairs.len() && wall_rolling.len() == ctx.wall_pairs.len()),
+        "a rolling spring for every slot"
     );
     // Slab k adds into its own grains and those of slab k + 1 (every j of its pairs lies there, by
     // construction of the slabs), so the slabs of one colour write disjoint grain windows
