@@ -134,12 +134,7 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                     let mut rows = Vec::new();
                     for c in liggghts::incline_cases() {
                         let ours = liggghts::run_sablier_incline(&c)?;
-                        rows.extend(liggghts::compare_incline(
-                            &c,
-                            &ours,
-                            reference,
-                            crate::validate::INCLINE_TOLERANCE,
-                        ));
+                        rows.extend(liggghts::compare_incline(&c, &ours, reference, c.tolerance()));
                     }
                     Ok(rows)
                 }),

@@ -17,7 +17,11 @@
 //!   is carried by the neighbour list and the checkpoint) and is kept in the tangent plane by
 //!   dropping its normal part each step.
 //!
-//! `F_n` is the law's normal force (clipped at zero for the cap). At a wall, `ω_j = 0`, `R* = R_i`
+//! `F_n` is, as LIGGGHTS documents each model, the elastic normal force `k_n ξ` for CDT (its `cdt`
+//! torque is `μ_r k_n δ_n R*`) and the magnitude of the law's normal force, damping included, for
+//! EPSD (its `epsd` cap is "determined by the normal force F_n", Ai et al.'s `f_n`); measured
+//! against LIGGGHTS, each of these readings brings the other code's trajectory within rounding or
+//! 1e-5, the other reading 1e-3 away (docs/validation.md §5). At a wall, `ω_j = 0`, `R* = R_i`
 //! and `I_r = I_i + m_i R_i²`. The rolling torque is a couple: it changes no force, so momentum is
 //! unchanged and the angular momentum about any point changes only through the walls.
 
@@ -123,8 +127,9 @@ impl RollingKeys {
 }
 
 /// What a rolling model needs of one contact, in lanes: the unit normal from `i` to `j`, the
-/// relative angular velocity `ω_i − ω_j` (rad/s), `R*` (m), the law's normal force (N), the secant
-/// normal stiffness `F_el/ξ` (N/m) and the moment of inertia about the contact point `I_r` (kg m²).
+/// relative angular velocity `ω_i − ω_j` (rad/s), `R*` (m), the secant normal stiffness `F_el/ξ`
+/// (N/m), the elastic normal force `F_el` and the law's normal force (N), and the moment of inertia
+/// about the contact point `I_r` (kg m²).
 pub struct RollingInput<'a, T: Lane> {
     /// Unit normal from `i` towards `j`.
     pub normal: &'a V3<T>,
@@ -132,10 +137,12 @@ pub struct RollingInput<'a, T: Lane> {
     pub omega: V3<T>,
     /// `R*` (m).
     pub r_eff: T,
-    /// The law's normal force (N).
-    pub normal_force: T,
-    /// Secant stiffness of the elastic normal force (N/m).
+    /// Secant stiffness of the elastic normal force, `k_n = F_el/ξ` (N/m).
     pub stiffness: T,
+    /// The elastic normal force `F_el = k_n ξ` (N).
+    pub elastic_force: T,
+    /// The law's normal force, damping included (N).
+    pub normal_force: T,
     /// Moment of inertia about the contact point, `1/I_r = Σ 1/(I + m R²)` (kg m²).
     pub inertia: T,
 }
@@ -181,7 +188,7 @@ impl RollingKind for ConstantTorque {
         let w = rolling_part(c);
         let len = w.norm_squared().sqrt();
         let zero = T::splat(0.0);
-        let limit = T::splat(p.mu) * c.r_eff * c.normal_force.max(zero);
+        let limit = T::splat(p.mu) * c.r_eff * c.elastic_force.max(zero);
         // −M_m ω̂; where ω_r = 0 the division gives NaN, replaced by no torque.
         let torque = w.scale(-(limit / len));
         V3::select(len.gt(zero), &torque, &V3::zero())
@@ -203,8 +210,9 @@ impl RollingKind for ElasticPlastic {
         // The spring kept in the tangent plane, then its increment (Ai eq. 13).
         let kept = *spring - c.normal.scale(c.normal.dot(spring));
         let trial = kept - w.scale(k_r * T::splat(dt));
-        // The cap M_m (Ai eq. 14); a zero cap (no normal force, or μ_r = 0) gives no spring.
-        let cap = mu * c.r_eff * c.normal_force.max(zero);
+        // The cap M_m = μ_r R* |F_n| (Ai eq. 14); a zero cap (no normal force, or μ_r = 0) gives no
+        // spring.
+        let cap = mu * c.r_eff * c.normal_force.abs();
         let len = trial.norm_squared().sqrt();
         let full = len.gt(cap);
         let capped = trial.scale(cap / len);
@@ -218,22 +226,25 @@ impl RollingKind for ElasticPlastic {
     }
 }
 
-/// The torque on `i` (N m) of one contact under model `R`, with the spring `spring` (N m) updated:
-/// [`RollingKind::torque`] on one lane, for the tests and the wall contacts' reference.
+/// The torque on `i` (N m) of one contact under model `R` at normal stiffness `stiffness` (N/m)
+/// and normal forces `forces` (elastic, total; N), with the spring `spring` (N m) updated:
+/// [`RollingKind::torque`] on one lane, for the wall contacts and the tests.
 #[allow(clippy::too_many_arguments)]
 pub fn torque<R: RollingKind>(
     p: &RollingParams,
     normal: &Vec3,
     omega: &Vec3,
     r_eff: f64,
-    normal_force: f64,
     stiffness: f64,
+    forces: (f64, f64),
     inertia: f64,
     spring: &mut Vec3,
     dt: f64,
 ) -> Vec3 {
     let n = V3::splat(normal);
-    let c = RollingInput { normal: &n, omega: V3::splat(omega), r_eff, normal_force, stiffness, inertia };
+    let (elastic_force, normal_force) = forces;
+    let c =
+        RollingInput { normal: &n, omega: V3::splat(omega), r_eff, stiffness, elastic_force, normal_force, inertia };
     let mut s = V3::splat(spring);
     let t = R::torque(p, &c, &mut s, dt);
     *spring = s.get(0);
@@ -253,24 +264,28 @@ mod tests {
         let n = Vec3::z();
         let omega = Vec3::new(3.0, -4.0, 7.0);
         let mut s = Vec3::zeros();
-        let t = torque::<ConstantTorque>(&P, &n, &omega, 5e-3, 2.0, 1e5, 1e-7, &mut s, 1e-6);
+        // F_el = 2 N (the law's force, 3 N with its damping, is not read).
+        let t = torque::<ConstantTorque>(&P, &n, &omega, 5e-3, 1e5, (2.0, 3.0), 1e-7, &mut s, 1e-6);
         let expect = Vec3::new(3.0, -4.0, 0.0) / 5.0 * (-0.1 * 5e-3 * 2.0);
         assert!((t - expect).norm() < 1e-18, "{t:?} against {expect:?}");
-        let twist = torque::<ConstantTorque>(&P, &n, &Vec3::new(0.0, 0.0, 9.0), 5e-3, 2.0, 1e5, 1e-7, &mut s, 1e-6);
+        let twist =
+            torque::<ConstantTorque>(&P, &n, &Vec3::new(0.0, 0.0, 9.0), 5e-3, 1e5, (2.0, 3.0), 1e-7, &mut s, 1e-6);
         assert_eq!(twist, Vec3::zeros());
     }
 
     /// EPSD: below its cap the spring grows by −k_r ω_r Δt with k_r = 2.25 k_n μ_r² R*², plus
-    /// the dashpot 2 η_r √(I_r k_r) against ω_r; once the spring reaches μ_r R* F_n it stays there
-    /// and the dashpot is off; without a normal force there is no torque and no spring.
+    /// the dashpot 2 η_r √(I_r k_r) against ω_r; once the spring reaches μ_r R* |F_n| it stays
+    /// there and the dashpot is off; without a normal force there is no torque and no spring.
     #[test]
     fn epsd_spring_cap_and_dashpot() {
         let n = Vec3::z();
-        let (r, f_n, k_n, inertia, dt) = (5e-3, 2.0, 1e5, 1e-7, 1e-6);
+        // The cap reads the law's force with its damping, 2 N (its elastic part, 1.5 N, is not read).
+        let (r, k_n, f_n, inertia, dt) = (5e-3, 1e5, 2.0, 1e-7, 1e-6);
+        let forces = (1.5, f_n);
         let k_r = 2.25 * k_n * 0.01 * r * r;
         let omega = Vec3::new(0.0, 1.0, 0.0);
         let mut s = Vec3::zeros();
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, f_n, k_n, inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
         let spring = -k_r * dt;
         let dashpot = -2.0 * 0.3 * (inertia * k_r).sqrt();
         assert!((s.y - spring).abs() < 1e-20, "{s:?}");
@@ -278,13 +293,13 @@ mod tests {
         let cap = 0.1 * r * f_n;
         let mut steps = 0;
         while s.norm() < cap * (1.0 - 1e-12) {
-            torque::<ElasticPlastic>(&P, &n, &omega, r, f_n, k_n, inertia, &mut s, dt);
+            torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
             steps += 1;
         }
         assert!((steps as f64 - cap / (k_r * dt)).abs() < 2.0, "{steps} steps to the cap");
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, f_n, k_n, inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
         assert!((s.y + cap).abs() < 1e-15 * cap && (t.y + cap).abs() < 1e-15 * cap, "{s:?} {t:?}");
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, 0.0, k_n, inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, (0.0, 0.0), inertia, &mut s, dt);
         assert_eq!((t, s), (Vec3::zeros(), Vec3::zeros()));
     }
 

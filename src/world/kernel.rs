@@ -59,12 +59,14 @@ pub(super) fn pair_lanes<T: Lane, L: ContactLaw, R: RollingKind>(
     }
     let (mut torque_i, mut torque_j) = (arm.scale(lever_i), arm.scale(lever_j));
     if R::ACTIVE {
+        let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
         let input = RollingInput {
             normal: &normal,
             omega: a.w - b.w,
             r_eff: g.r_eff,
+            stiffness: k_n,
+            elastic_force: k_n * g.overlap,
             normal_force: fn_,
-            stiffness: if R::SPRING { law.normal_stiffness_lanes(g.r_eff, g.overlap) } else { T::splat(0.0) },
             inertia: if R::SPRING { contact_inertia(a, b) } else { T::splat(0.0) },
         };
         let mut s = *spring;
@@ -107,11 +109,11 @@ pub(super) fn wall_contact<L: ContactLaw, R: RollingKind>(
     let cf = law.force(&g, hist, dt);
     let mut torque_i = g.normal.cross(&cf.tangential) * lever;
     if R::ACTIVE {
-        let stiffness = if R::SPRING { law.normal_stiffness_lanes(g.r_eff, g.overlap) } else { 0.0 };
+        let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
         let inertia = 1.4 * a.m * a.r * a.r;
-        torque_i += crate::contact::rolling::torque::<R>(
-            rolling, &g.normal, &a.w, g.r_eff, cf.normal, stiffness, inertia, spring, dt,
-        );
+        let forces = (k_n * g.overlap, cf.normal);
+        torque_i +=
+            crate::contact::rolling::torque::<R>(rolling, &g.normal, &a.w, g.r_eff, k_n, forces, inertia, spring, dt);
     }
     SlotOut { force: cf.on_i(&g.normal), torque_i, torque_j: Vec3::zeros() }
 }

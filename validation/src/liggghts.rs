@@ -10,7 +10,7 @@
 //! `zplane` wall), head-on and oblique, with spin; compared: the velocities and angular velocities
 //! after the collision and the contact duration.
 
-use sablier::contact::{HertzMindlin, LiggghtsHertzHistory, Material};
+use sablier::contact::{HertzMindlin, LiggghtsHertzHistory, Material, Rolling, RollingModel, RollingParams};
 use sablier::integrate::Integrator;
 use sablier::walls::{Wall, WallShape};
 use sablier::{Error, Particles, Vec3, World};
@@ -551,30 +551,57 @@ pub struct InclineCase {
     pub friction: f64,
     /// Sphere radius (m).
     pub radius: f64,
+    /// Rolling resistance: the model (LIGGGHTS `rolling_friction cdt` or `epsd`), μ_r and the
+    /// EPSD damping ratio η_r (`coefficientRollingViscousDamping`); `None`: none.
+    pub rolling: Option<(RollingModel, f64, f64)>,
     /// Time step (s).
     pub dt: f64,
     /// Steps; the state is compared every `steps / 10`.
     pub steps: u64,
 }
 
-/// The incline cases: rolling (θ = 20°, μ = 0.6) and sliding (θ = 30°, μ = 0.1), dt = 1e-6 s, 0.1 s.
+impl InclineCase {
+    /// The tolerance of its comparison: [`crate::validate::INCLINE_TOLERANCE`], and
+    /// [`crate::validate::INCLINE_EPSD_TOLERANCE`] with EPSD rolling resistance.
+    pub fn tolerance(&self) -> f64 {
+        match self.rolling {
+            Some((RollingModel::Epsd, _, _)) => crate::validate::INCLINE_EPSD_TOLERANCE,
+            _ => crate::validate::INCLINE_TOLERANCE,
+        }
+    }
+}
+
+/// The incline cases: rolling (θ = 20°, μ = 0.6) and sliding (θ = 30°, μ = 0.1), and with rolling
+/// resistance μ_r = 0.1: rolling at 20° under CDT and under EPSD (η_r = 0.3), and held at rest by
+/// EPSD at 4° (tan 4° = 0.07 < μ_r); dt = 1e-6 s, 0.1 s.
 pub fn incline_cases() -> Vec<InclineCase> {
+    let base = InclineCase {
+        name: "incline_rolling".into(),
+        theta_deg: 20.0,
+        friction: 0.6,
+        radius: 5e-3,
+        rolling: None,
+        dt: 1e-6,
+        steps: 100_000,
+    };
     vec![
+        base.clone(),
+        InclineCase { name: "incline_sliding".into(), theta_deg: 30.0, friction: 0.1, ..base.clone() },
         InclineCase {
-            name: "incline_rolling".into(),
-            theta_deg: 20.0,
-            friction: 0.6,
-            radius: 5e-3,
-            dt: 1e-6,
-            steps: 100_000,
+            name: "incline_rolling_cdt".into(),
+            rolling: Some((RollingModel::Cdt, 0.1, 0.0)),
+            ..base.clone()
         },
         InclineCase {
-            name: "incline_sliding".into(),
-            theta_deg: 30.0,
-            friction: 0.1,
-            radius: 5e-3,
-            dt: 1e-6,
-            steps: 100_000,
+            name: "incline_rolling_epsd".into(),
+            rolling: Some((RollingModel::Epsd, 0.1, 0.3)),
+            ..base.clone()
+        },
+        InclineCase {
+            name: "incline_resting_epsd".into(),
+            theta_deg: 4.0,
+            rolling: Some((RollingModel::Epsd, 0.1, 0.3)),
+            ..base
         },
     ]
 }
@@ -613,10 +640,27 @@ pub fn incline_input(c: &InclineCase) -> String {
     x += "fix m2 all property/global poissonsRatio peratomtype 0.1\n";
     x += "fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5\n";
     let _ = writeln!(x, "fix m4 all property/global coefficientFriction peratomtypepair 1 {:e}", c.friction);
-    x += "pair_style gran model hertz tangential history\npair_coeff * *\n";
+    let rolling = match c.rolling {
+        Some((model, mu_r, damping)) => {
+            let _ = writeln!(x, "fix m5 all property/global coefficientRollingFriction peratomtypepair 1 {mu_r:e}");
+            let name = match model {
+                RollingModel::Epsd => {
+                    let _ = writeln!(
+                        x,
+                        "fix m6 all property/global coefficientRollingViscousDamping peratomtypepair 1 {damping:e}"
+                    );
+                    "epsd"
+                }
+                _ => "cdt",
+            };
+            format!(" rolling_friction {name}")
+        }
+        None => String::new(),
+    };
+    let _ = writeln!(x, "pair_style gran model hertz tangential history{rolling}\npair_coeff * *");
     let _ = writeln!(x, "timestep {:e}", c.dt);
     x += "fix plane all mesh/surface file plane.stl type 1\n";
-    x += "fix wall all wall/gran model hertz tangential history mesh n_meshes 1 meshes plane\n";
+    let _ = writeln!(x, "fix wall all wall/gran model hertz tangential history{rolling} mesh n_meshes 1 meshes plane");
     let _ = writeln!(x, "fix gravi all gravity {INCLINE_G} vector {s:.17e} 0 {:.17e}", -co);
     x += "fix integr all nve/sphere\n";
     let names = ["x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz"];
@@ -692,6 +736,10 @@ pub fn run_sablier_incline(c: &InclineCase) -> Result<Vec<(String, f64)>, Error>
     let (s, co) = c.theta_deg.to_radians().sin_cos();
     let g = Vec3::new(s, 0.0, -co) * INCLINE_G;
     let mut w = World::new(p, walls, law, g, c.dt, Integrator::VelocityVerlet, 2e-3)?;
+    if let Some((model, mu, damping)) = c.rolling {
+        let params = RollingParams { mu, damping, stiffness: 2.25 };
+        w = w.with_rolling(Rolling { model, pair: params, wall: params });
+    }
     let mut states = Vec::new();
     rayon::scope(|_| -> Result<(), Error> {
         for k in 1..=c.steps {

@@ -22,6 +22,16 @@ pub const COLLISION_TOLERANCE: f64 = 1e-6;
 /// for the normal components of the same cases.
 pub const STICK_SLIP_TOLERANCE: f64 = 5e-4;
 
+/// Relative tolerance of the incline comparison with EPSD rolling resistance (LIGGGHTS `rolling_friction
+/// epsd` against ours, docs/validation.md §5): the same law, integrator and step, but LIGGGHTS gives
+/// its EPSD equations as images in its documentation, which we cannot read here, so two readings
+/// were measured: the cap μ_r R* F_n with the elastic force k_n δ (as its `cdt` documentation writes)
+/// leaves the trajectories 1.3e-3 apart, with the law's whole normal force |F_n| (as its `epsd` text
+/// says, and Ai et al.) 1.5e-5 (rolling at 20°) and 3.9e-4 (at rest at 4°, where the sphere rocks on
+/// its rolling spring and the phase drifts). The rest is not explained; 1e-3 holds the measured
+/// difference and shows a change of either code.
+pub const INCLINE_EPSD_TOLERANCE: f64 = 1e-3;
+
 /// Relative tolerance of the incline comparison (positions relative to the distance travelled,
 /// velocities to the largest speed): the same law, integrator and time step, but LIGGGHTS finds the
 /// contact with a triangle mesh and sablier with an analytic plane; 1e-6 leaves room for the

@@ -39,14 +39,16 @@ fn duration_from_gaps_interpolates_crossings() {
 /// analytic plane), rolling (θ = 20°, μ = 0.6) and sliding (θ = 30°, μ = 0.1): position, velocity
 /// and spin at 10 times over 0.1 s. Same law, integrator and time step: they agree to rounding
 /// (measured ≤ 2e-14 relative); tolerance 1e-6. The rolling case also meets the analytic
-/// x = (5/7) g sin θ t²/2 (tests/analytic.rs checks that law on its own).
+/// x = (5/7) g sin θ t²/2 (tests/analytic.rs checks that law on its own). With rolling resistance
+/// μ_r = 0.1: CDT rolling at 20° agrees to rounding too (2.7e-14, tolerance 1e-6); EPSD (η_r = 0.3)
+/// rolling at 20° and resting at 4° within 1.5e-5 and 3.9e-4 (`INCLINE_EPSD_TOLERANCE`, 1e-3).
 #[test]
 fn incline_matches_liggghts_mesh() {
     let text = std::fs::read_to_string("reference-data/liggghts/incline.csv").unwrap();
     let reference = liggghts::read_reference(&text);
     for c in liggghts::incline_cases() {
         let ours = liggghts::run_sablier_incline(&c).unwrap();
-        let rows = liggghts::compare_incline(&c, &ours, &reference, crate::validate::INCLINE_TOLERANCE);
+        let rows = liggghts::compare_incline(&c, &ours, &reference, c.tolerance());
         assert_eq!(rows.len(), 90, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
