@@ -9,7 +9,8 @@
 //! `cargo test --release --test energy -- --ignored`, 10^7 (docs/validation.md §7).
 
 use sablier::contact::{
-    ContactLaw, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, StoredEnergy, ThesisContact,
+    ContactLaw, HertzCoefficient, HertzFrictionless, LiggghtsHertzHistory, Rolling, RollingModel, RollingParams,
+    StoredEnergy, ThesisContact,
 };
 use sablier::integrate::Integrator;
 use sablier::testing::random_packing;
@@ -50,6 +51,8 @@ struct Balance {
     /// Dissipated by the pair law and the wall law, normal and tangential (J).
     pairs: (f64, f64),
     walls: (f64, f64),
+    /// Dissipated by the rolling resistance, pairs and walls (J).
+    rolling: (f64, f64),
     /// `E(t) + D(t) − E(0)` at the end (J) and its largest magnitude along the way.
     imbalance: f64,
     largest_imbalance: f64,
@@ -61,18 +64,25 @@ struct Balance {
 }
 
 fn balance<L: ContactLaw + StoredEnergy>(law: L, steps: u64) -> Balance {
-    let mut w = settling(law, 11);
+    balance_rolling(law, Rolling::NONE, steps)
+}
+
+/// [`balance`] with the rolling resistance `rolling`.
+fn balance_rolling<L: ContactLaw + StoredEnergy>(law: L, rolling: Rolling, steps: u64) -> Balance {
+    let mut w = settling(law, 11).with_rolling(rolling);
     w.step().unwrap();
     let mut ledger = EnergyLedger::open(&w).unwrap();
     let mut largest: f64 = 0.0;
-    let parts = |l: &EnergyLedger| [l.pairs.normal, l.pairs.tangential, l.walls.normal, l.walls.tangential];
+    let parts = |l: &EnergyLedger| {
+        [l.pairs.normal, l.pairs.tangential, l.walls.normal, l.walls.tangential, l.pairs.rolling, l.walls.rolling]
+    };
     let (mut last, mut least_window, mut least_total) = (parts(&ledger), f64::INFINITY, 0.0f64);
     for s in 0..steps {
         ledger.step(&mut w).unwrap();
         if s % 1000 == 999 {
             largest = largest.max(ledger.imbalance(&w).abs());
             let now = parts(&ledger);
-            least_window = (0..4).map(|k| now[k] - last[k]).fold(least_window, f64::min);
+            least_window = (0..6).map(|k| now[k] - last[k]).fold(least_window, f64::min);
             least_total = now.into_iter().fold(least_total, f64::min);
             last = now;
         }
@@ -82,9 +92,10 @@ fn balance<L: ContactLaw + StoredEnergy>(law: L, steps: u64) -> Balance {
     Balance {
         gravity_work: ledger.start.gravity - e.gravity,
         kinetic: e.kinetic,
-        stored: e.normal_elastic + e.springs,
+        stored: e.normal_elastic + e.springs + e.rolling_springs,
         pairs: (ledger.pairs.normal, ledger.pairs.tangential),
         walls: (ledger.walls.normal, ledger.walls.tangential),
+        rolling: (ledger.pairs.rolling, ledger.walls.rolling),
         imbalance,
         largest_imbalance: largest.max(imbalance.abs()),
         least_increment: ledger.least_increment,
@@ -109,6 +120,8 @@ fn check(name: &str, b: &Balance, tol: f64) {
         ("pair tangential", b.pairs.1),
         ("wall normal", b.walls.0),
         ("wall tangential", b.walls.1),
+        ("pair rolling", b.rolling.0),
+        ("wall rolling", b.rolling.1),
     ] {
         assert!(d >= 0.0, "{name}: {part} dissipation {d} J");
     }
@@ -154,6 +167,24 @@ fn the_thesis_law_books_what_it_dissipates() {
 fn the_liggghts_law_books_what_it_dissipates() {
     let b = balance(LiggghtsHertzHistory::default(), 100_000);
     check("LIGGGHTS", &b, 2e-3);
+}
+
+/// Rolling resistance (μ_r = 0.1 for grains and walls) on the LIGGGHTS law: under CDT and under EPSD
+/// (η_r = 0.3) the balance closes with the rolling couple's work booked, less the EPSD springs'
+/// energy (ledger docs), and the rolling part is positive and a real share of the losses: energy is
+/// never gained by the couple over the random contacts of the settling packing. Without it booked
+/// the balance would miss the rolling part (printed), larger than the bound.
+#[test]
+fn rolling_resistance_books_what_it_dissipates() {
+    for model in [RollingModel::Cdt, RollingModel::Epsd] {
+        let p = RollingParams { mu: 0.1, damping: 0.3, stiffness: 2.25 };
+        let b = balance_rolling(LiggghtsHertzHistory::default(), Rolling { model, pair: p, wall: p }, 100_000);
+        let name = format!("LIGGGHTS with {model:?}");
+        check(&name, &b, 2e-3);
+        let rolling = b.rolling.0 + b.rolling.1;
+        assert!(rolling > 2e-3 * b.gravity_work, "{name}: rolling dissipation {rolling} J");
+        assert!(b.least_total > -1e-3 * b.gravity_work, "{name}: a running total fell to {} J", b.least_total);
+    }
 }
 
 /// 10^7 steps (50 s simulated) of each law: the settled packing's balance stays closed.

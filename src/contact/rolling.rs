@@ -226,6 +226,13 @@ impl RollingKind for ElasticPlastic {
     }
 }
 
+/// The energy stored in an EPSD rolling spring (J): `|M_k|² / (2 k_r)`, `k_r = c_k k_n μ_r² R*²` at
+/// normal stiffness `k_n` (N/m) and `R*` `r_eff` (m); zero where `k_r` is (no contact, μ_r = 0).
+pub fn spring_energy(p: &RollingParams, k_n: f64, r_eff: f64, spring: &Vec3) -> f64 {
+    let k_r = p.stiffness * k_n * p.mu * p.mu * r_eff * r_eff;
+    if k_r > 0.0 { 0.5 * spring.norm_squared() / k_r } else { 0.0 }
+}
+
 /// The torque on `i` (N m) of one contact under model `R` at normal stiffness `stiffness` (N/m)
 /// and normal forces `forces` (elastic, total; N), with the spring `spring` (N m) updated:
 /// [`RollingKind::torque`] on one lane, for the wall contacts and the tests.

@@ -4,6 +4,7 @@
 
 use super::*;
 pub(super) use crate::contact::geometry::{self, LaneBody};
+use crate::contact::lanes::LaneGeometry;
 use crate::contact::rolling::{RollingInput, RollingKind, RollingParams};
 
 /// The moment of inertia about the contact point of two solid spheres, `1/I_r = Σ 1/(1.4 m R²)`
@@ -59,18 +60,8 @@ pub(super) fn pair_lanes<T: Lane, L: ContactLaw, R: RollingKind>(
     }
     let (mut torque_i, mut torque_j) = (arm.scale(lever_i), arm.scale(lever_j));
     if R::ACTIVE {
-        let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
-        let input = RollingInput {
-            normal: &normal,
-            omega: a.w - b.w,
-            r_eff: g.r_eff,
-            stiffness: k_n,
-            elastic_force: k_n * g.overlap,
-            normal_force: fn_,
-            inertia: if R::SPRING { contact_inertia(a, b) } else { T::splat(0.0) },
-        };
         let mut s = *spring;
-        let m = R::torque(rolling, &input, &mut s, dt);
+        let m = pair_rolling::<T, L, R>(law, rolling, a, b, &g, fn_, &mut s, dt);
         torque_i = torque_i + m;
         torque_j = torque_j - m;
         if R::SPRING {
@@ -82,6 +73,60 @@ pub(super) fn pair_lanes<T: Lane, L: ContactLaw, R: RollingKind>(
         torque_i: V3::select(touching, &torque_i, &z),
         torque_j: V3::select(touching, &torque_j, &z),
     }
+}
+
+/// The rolling-resistance torque on `i` (N m) of the pair contact of `a` and `b` with geometry `g`
+/// and normal force `fn_` (N), its spring `spring` (N m) updated ([`crate::contact::rolling`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn pair_rolling<T: Lane, L: ContactLaw, R: RollingKind>(
+    law: &L,
+    rolling: &RollingParams,
+    a: &LaneBody<T>,
+    b: &LaneBody<T>,
+    g: &LaneGeometry<T>,
+    fn_: T,
+    spring: &mut V3<T>,
+    dt: f64,
+) -> V3<T> {
+    let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
+    let input = RollingInput {
+        normal: &g.normal,
+        omega: a.w - b.w,
+        r_eff: g.r_eff,
+        stiffness: k_n,
+        elastic_force: k_n * g.overlap,
+        normal_force: fn_,
+        inertia: if R::SPRING { contact_inertia(a, b) } else { T::splat(0.0) },
+    };
+    R::torque(rolling, &input, spring, dt)
+}
+
+/// The rolling-resistance torque on grain `a` (N m) of its wall contact of geometry `g` and normal
+/// force `fn_` (N): [`pair_rolling`] with `ω_j = 0` and `I_r = 1.4 m R²`.
+#[inline]
+pub(super) fn wall_rolling<L: ContactLaw, R: RollingKind>(
+    law: &L,
+    rolling: &RollingParams,
+    a: &GrainView,
+    g: &ContactGeometry,
+    fn_: f64,
+    spring: &mut Vec3,
+    dt: f64,
+) -> Vec3 {
+    let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
+    let inertia = 1.4 * a.m * a.r * a.r;
+    crate::contact::rolling::torque::<R>(
+        rolling,
+        &g.normal,
+        &a.w,
+        g.r_eff,
+        k_n,
+        (k_n * g.overlap, fn_),
+        inertia,
+        spring,
+        dt,
+    )
 }
 
 /// The contact between a grain (its packed view) and a static wall, if any, with the rolling
@@ -109,11 +154,7 @@ pub(super) fn wall_contact<L: ContactLaw, R: RollingKind>(
     let cf = law.force(&g, hist, dt);
     let mut torque_i = g.normal.cross(&cf.tangential) * lever;
     if R::ACTIVE {
-        let k_n = law.normal_stiffness_lanes(g.r_eff, g.overlap);
-        let inertia = 1.4 * a.m * a.r * a.r;
-        let forces = (k_n * g.overlap, cf.normal);
-        torque_i +=
-            crate::contact::rolling::torque::<R>(rolling, &g.normal, &a.w, g.r_eff, k_n, forces, inertia, spring, dt);
+        torque_i += wall_rolling::<L, R>(law, rolling, a, &g, cf.normal, spring, dt);
     }
     SlotOut { force: cf.on_i(&g.normal), torque_i, torque_j: Vec3::zeros() }
 }

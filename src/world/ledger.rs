@@ -21,6 +21,11 @@
 //!   tangential work (the LIGGGHTS spring likewise, its `k_t ∝ √δ` stiffening at a fixed ζ), energy
 //!   it gives back when `F_n` falls or the contact opens.
 //!
+//! - rolling ([`crate::contact::rolling`]): the work the rolling couple `M_r` takes out of the
+//!   relative rotation, `−M_r·(ω_i − ω_j) Δt`, less what the EPSD spring stored, `|M_k|²/(2 k_r)`
+//!   after the step minus before it (with `U_r` among the stored energies): the dashpot, the slip of
+//!   the spring at its cap, and under CDT the whole couple's work.
+//!
 //! The balance `E(t) + D(t) − E(0)` is then a test of everything else: that the elastic forces are
 //! the gradients of the stored energies, that the integrator's kicks do the work the forces do (to
 //! its order in `Δt`), and that no law gains energy where it should dissipate it. Measured in
@@ -38,7 +43,9 @@
 use super::kernel::{self, LaneBody};
 use super::{GrainView, World};
 use crate::Error;
+use crate::Vec3;
 use crate::contact::lanes::{LaneHistory, V3};
+use crate::contact::rolling::{ConstantTorque, ElasticPlastic, RollingKind, RollingModel};
 use crate::contact::{ContactLaw, StoredEnergy, TangentialHistory, tangential};
 use std::collections::HashMap;
 
@@ -49,12 +56,14 @@ pub struct Dissipated {
     pub normal: f64,
     /// By the tangential force: damping, Coulomb slip, springs dropped (J).
     pub tangential: f64,
+    /// By the rolling resistance: its couple's work less its spring's energy (J).
+    pub rolling: f64,
 }
 
 impl Dissipated {
-    /// Both parts (J).
+    /// All parts (J).
     pub fn total(&self) -> f64 {
-        self.normal + self.tangential
+        self.normal + self.tangential + self.rolling
     }
 }
 
@@ -69,12 +78,14 @@ pub struct MechanicalEnergy {
     pub normal_elastic: f64,
     /// Energy of the tangential springs (J).
     pub springs: f64,
+    /// Energy of the EPSD rolling springs (J).
+    pub rolling_springs: f64,
 }
 
 impl MechanicalEnergy {
-    /// The sum of the four parts (J).
+    /// The sum of the parts (J).
     pub fn total(&self) -> f64 {
-        self.kinetic + self.gravity + self.normal_elastic + self.springs
+        self.kinetic + self.gravity + self.normal_elastic + self.springs + self.rolling_springs
     }
 }
 
@@ -100,6 +111,11 @@ pub struct EnergyLedger {
     walls_before: Vec<[u32; 2]>,
     pair_history: Vec<TangentialHistory>,
     wall_history: Vec<TangentialHistory>,
+    /// The rolling springs' energies (J) and the springs before the step (N m), per slot.
+    pair_rolling_energy: Vec<f64>,
+    wall_rolling_energy: Vec<f64>,
+    pair_rolling: Vec<Vec3>,
+    wall_rolling: Vec<Vec3>,
 }
 
 /// A grain's contact view as one `f64` lane.
@@ -136,13 +152,6 @@ impl EnergyLedger {
                 "sphere grains in their original order (sort_grains off)",
             ));
         }
-        if world.rolling.model != crate::contact::RollingModel::None {
-            return Err(Error::invalid(
-                "energy ledger",
-                "rolling resistance",
-                "a world without rolling resistance (the ledger does not book its torque yet)",
-            ));
-        }
         if !world.initialised || world.views.len() != world.particles.len() {
             return Err(Error::invalid("energy ledger", "a world not yet stepped", "a world after its first step"));
         }
@@ -158,6 +167,10 @@ impl EnergyLedger {
             walls_before: Vec::new(),
             pair_history: Vec::new(),
             wall_history: Vec::new(),
+            pair_rolling_energy: Vec::new(),
+            wall_rolling_energy: Vec::new(),
+            pair_rolling: Vec::new(),
+            wall_rolling: Vec::new(),
         };
         let nl = &world.neighbours;
         let fresh = TangentialHistory::NEW;
@@ -184,6 +197,7 @@ impl EnergyLedger {
                 }
             })
             .collect();
+        (ledger.pair_rolling_energy, ledger.wall_rolling_energy) = rolling_energies(world);
         ledger.start = ledger.energy(world);
         Ok(ledger)
     }
@@ -214,6 +228,7 @@ impl EnergyLedger {
             }
         }
         e.springs = self.pair_springs.iter().sum::<f64>() + self.wall_springs.iter().sum::<f64>();
+        e.rolling_springs = self.pair_rolling_energy.iter().sum::<f64>() + self.wall_rolling_energy.iter().sum::<f64>();
         e
     }
 
@@ -236,11 +251,17 @@ impl EnergyLedger {
             to.clear();
             to.extend_from_slice(from);
         }
+        for (to, from) in [(&mut self.pair_rolling, &nl.pair_rolling), (&mut self.wall_rolling, &nl.wall_rolling)] {
+            to.clear();
+            to.extend_from_slice(from);
+        }
         world.step()?;
         let nl = &world.neighbours;
         // A law without history keeps none: its springs are all fresh.
         self.pair_history.resize(self.pairs_before.len(), TangentialHistory::NEW);
         self.wall_history.resize(self.walls_before.len(), TangentialHistory::NEW);
+        self.pair_rolling.resize(self.pairs_before.len(), Vec3::zeros());
+        self.wall_rolling.resize(self.walls_before.len(), Vec3::zeros());
         let fresh = TangentialHistory::NEW;
         let after = |list: &[TangentialHistory], s: usize| list.get(s).unwrap_or(&fresh).spring;
         // The rates the work is booked with: the velocities after the step's second kick. Under
@@ -265,6 +286,12 @@ impl EnergyLedger {
             self.pair_springs = remap(&self.pairs_before, &self.pair_springs, &nl.pairs, 0.0);
             self.wall_history = remap(&self.walls_before, &self.wall_history, &nl.wall_pairs, TangentialHistory::NEW);
             self.wall_springs = remap(&self.walls_before, &self.wall_springs, &nl.wall_pairs, 0.0);
+            self.pairs.rolling += dropped(&self.pairs_before, &self.pair_rolling_energy, &nl.pairs);
+            self.walls.rolling += dropped(&self.walls_before, &self.wall_rolling_energy, &nl.wall_pairs);
+            self.pair_rolling = remap(&self.pairs_before, &self.pair_rolling, &nl.pairs, Vec3::zeros());
+            self.pair_rolling_energy = remap(&self.pairs_before, &self.pair_rolling_energy, &nl.pairs, 0.0);
+            self.wall_rolling = remap(&self.walls_before, &self.wall_rolling, &nl.wall_pairs, Vec3::zeros());
+            self.wall_rolling_energy = remap(&self.walls_before, &self.wall_rolling_energy, &nl.wall_pairs, 0.0);
         }
         let dt = world.dt;
         let (mut pairs, mut walls) = (Dissipated::default(), Dissipated::default());
@@ -307,14 +334,107 @@ impl EnergyLedger {
             walls.normal += normal;
             walls.tangential += tang;
         }
+        let (roll_pairs, roll_walls) = match world.rolling.model {
+            RollingModel::None => (0.0, 0.0),
+            RollingModel::Cdt => self.book_rolling::<L, ConstantTorque>(world),
+            RollingModel::Epsd => self.book_rolling::<L, ElasticPlastic>(world),
+        };
+        pairs.rolling = roll_pairs;
+        walls.rolling = roll_walls;
         for (total, step) in [(&mut self.pairs, pairs), (&mut self.walls, walls)] {
             total.normal += step.normal;
             total.tangential += step.tangential;
+            total.rolling += step.rolling;
         }
-        let least =
-            [pairs.normal, pairs.tangential, walls.normal, walls.tangential].into_iter().fold(f64::INFINITY, f64::min);
+        let least = [pairs.normal, pairs.tangential, pairs.rolling, walls.normal, walls.tangential, walls.rolling]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
         self.least_increment = self.least_increment.min(least);
         self.steps += 1;
         Ok(())
     }
+
+    /// The rolling dissipation of the step just taken (pairs, walls; J), each contact's couple
+    /// re-evaluated from the views and the springs before the step, its work taken at the angular
+    /// velocities after the second kick; the springs' energies updated.
+    fn book_rolling<L: ContactLaw, R: RollingKind>(&mut self, world: &World<L>) -> (f64, f64) {
+        let (nl, p, dt) = (&world.neighbours, &world.particles, world.dt);
+        let rolling = &world.rolling;
+        let spring_after = |list: &[Vec3], s: usize| list.get(s).copied().unwrap_or_else(Vec3::zeros);
+        let mut pairs = 0.0;
+        for (s, pr) in nl.pairs.iter().enumerate() {
+            let (i, j) = (pr[0] as usize, pr[1] as usize);
+            let (a, b) = (lane(&world.views[i]), lane(&world.views[j]));
+            let c = kernel::geometry::sphere_sphere(&a, &b, world.law.reads_contact_point_velocity());
+            if !c.touching {
+                pairs += std::mem::take(&mut self.pair_rolling_energy[s]);
+                continue;
+            }
+            let g = &c.geometry;
+            let mut h: LaneHistory<f64> = tangential::one_lane(&self.pair_history[s]);
+            let (fn_, _) = world.law.force_lanes(g, &mut h, dt);
+            let mut spring = V3::splat(&self.pair_rolling[s]);
+            let m =
+                kernel::pair_rolling::<f64, L, R>(&world.law, &rolling.pair, &a, &b, g, fn_, &mut spring, dt).get(0);
+            let k_n = world.law.normal_stiffness_lanes(g.r_eff, g.overlap);
+            let u =
+                crate::contact::rolling::spring_energy(&rolling.pair, k_n, g.r_eff, &spring_after(&nl.pair_rolling, s));
+            pairs += -m.dot(&(p.omega[i] - p.omega[j])) * dt - (u - self.pair_rolling_energy[s]);
+            self.pair_rolling_energy[s] = u;
+        }
+        let mut walls = 0.0;
+        for (s, pr) in nl.wall_pairs.iter().enumerate() {
+            let (i, shape) = (pr[0] as usize, &world.shapes[pr[1] as usize]);
+            let view = &world.views[i];
+            let Some((g, _)) = kernel::wall_geometry(&world.wall_law, view, shape) else {
+                walls += std::mem::take(&mut self.wall_rolling_energy[s]);
+                continue;
+            };
+            let mut h = self.wall_history[s];
+            let f = world.wall_law.force(&g, &mut h, dt);
+            let mut spring = self.wall_rolling[s];
+            let m = kernel::wall_rolling::<L, R>(&world.wall_law, &rolling.wall, view, &g, f.normal, &mut spring, dt);
+            let k_n = world.wall_law.normal_stiffness_lanes(g.r_eff, g.overlap);
+            let u =
+                crate::contact::rolling::spring_energy(&rolling.wall, k_n, g.r_eff, &spring_after(&nl.wall_rolling, s));
+            walls += -m.dot(&p.omega[i]) * dt - (u - self.wall_rolling_energy[s]);
+            self.wall_rolling_energy[s] = u;
+        }
+        (pairs, walls)
+    }
+}
+
+/// The energy of every EPSD rolling spring of `world` (pair slots, wall slots; J): zero without
+/// that model.
+fn rolling_energies<L: ContactLaw>(world: &World<L>) -> (Vec<f64>, Vec<f64>) {
+    let nl = &world.neighbours;
+    if !world.rolling.has_spring() {
+        return (vec![0.0; nl.pairs.len()], vec![0.0; nl.wall_pairs.len()]);
+    }
+    let pairs = nl
+        .pairs
+        .iter()
+        .enumerate()
+        .map(|(s, pr)| {
+            let c = pair_at(world, pr);
+            if !c.touching {
+                return 0.0;
+            }
+            let k_n = world.law.normal_stiffness_lanes(c.geometry.r_eff, c.geometry.overlap);
+            crate::contact::rolling::spring_energy(&world.rolling.pair, k_n, c.geometry.r_eff, &nl.pair_rolling[s])
+        })
+        .collect();
+    let walls = nl
+        .wall_pairs
+        .iter()
+        .enumerate()
+        .map(|(s, pr)| match wall_at(world, pr) {
+            Some((g, _)) => {
+                let k_n = world.wall_law.normal_stiffness_lanes(g.r_eff, g.overlap);
+                crate::contact::rolling::spring_energy(&world.rolling.wall, k_n, g.r_eff, &nl.wall_rolling[s])
+            }
+            None => 0.0,
+        })
+        .collect();
+    (pairs, walls)
 }
