@@ -123,8 +123,8 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                 Box::new(move || {
                     let mut rows = Vec::new();
                     let mut version = String::new();
-                    for c in liggghts::incline_cases() {
-                        let (q, v) = liggghts::run_liggghts_incline(&c, &work.join(&c.name))?;
+                    for c in crate::validate::incline::incline_cases() {
+                        let (q, v) = crate::validate::incline::run_liggghts_incline(&c, &work.join(&c.name))?;
                         version = v;
                         rows.extend(q.into_iter().map(|(q, x)| (c.name.clone(), q, x)));
                     }
@@ -132,9 +132,9 @@ pub(crate) fn validate(code: &str, case: &str, live: bool, store: bool, reuse: b
                 }),
                 Box::new(|reference: &Reference| {
                     let mut rows = Vec::new();
-                    for c in liggghts::incline_cases() {
-                        let ours = liggghts::run_sablier_incline(&c)?;
-                        rows.extend(liggghts::compare_incline(&c, &ours, reference, c.tolerance()));
+                    for c in crate::validate::incline::incline_cases() {
+                        let ours = crate::validate::incline::run_sablier_incline(&c)?;
+                        rows.extend(crate::validate::incline::compare_incline(&c, &ours, reference, c.tolerance()));
                     }
                     Ok(rows)
                 }),

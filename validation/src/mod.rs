@@ -5,6 +5,7 @@
 pub mod benchmarks;
 pub mod clumps;
 pub mod hopper;
+pub mod incline;
 pub mod liggghts;
 
 /// Relative tolerance of the collision comparison: both codes integrate the same law with the same

@@ -46,9 +46,9 @@ fn duration_from_gaps_interpolates_crossings() {
 fn incline_matches_liggghts_mesh() {
     let text = std::fs::read_to_string("reference-data/liggghts/incline.csv").unwrap();
     let reference = liggghts::read_reference(&text);
-    for c in liggghts::incline_cases() {
-        let ours = liggghts::run_sablier_incline(&c).unwrap();
-        let rows = liggghts::compare_incline(&c, &ours, &reference, c.tolerance());
+    for c in super::incline::incline_cases() {
+        let ours = super::incline::run_sablier_incline(&c).unwrap();
+        let rows = super::incline::compare_incline(&c, &ours, &reference, c.tolerance());
         assert_eq!(rows.len(), 90, "{}: every quantity has a reference value", c.name);
         for r in &rows {
             assert!(r.agrees(), "{} {}: LIGGGHTS {:e}, sablier {:e}", r.case, r.quantity, r.liggghts, r.sablier);
