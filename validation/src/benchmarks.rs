@@ -365,46 +365,16 @@ pub fn theory_rows(bench: &Bench, ours: &CollisionResult) -> Vec<TheoryRow> {
     let lever = |r: f64| r - 0.5 * MEAN_OVERLAP * dmax;
     // Impulse −P_t ŝ on 1 at its contact point R₁ n̂, +P_t ŝ on 2 at −R₂ n̂.
     let axis = b.n.cross(&s);
-    let dv1 = -p_t / b.m[0];
-    let dw1 = -lever(b.r[0]) * p_t / b.i[0];
-    let theory = "impulse theory, sliding throughout";
     let information = c.restitution < DAMPED_BELOW;
-    let judged = |r: TheoryRow| TheoryRow { information, ..r };
-    rows.push(judged(row(
-        "Δv₁ along the slip (m/s)",
-        (ours.v1 - c.v1).dot(&s),
-        dv1,
-        dv1.abs(),
-        IMPULSE_TOLERANCE,
-        theory,
-    )));
-    rows.push(judged(row(
-        "Δω₁ about n × ŝ (rad/s)",
-        (ours.w1 - c.w1).dot(&axis),
-        dw1,
-        dw1.abs(),
-        SPIN_TOLERANCE,
-        theory,
-    )));
+    let mut impulse = |quantity, measured: f64, theory: f64, tolerance| {
+        let r = row(quantity, measured, theory, theory.abs(), tolerance, "impulse theory, sliding throughout");
+        rows.push(TheoryRow { information, ..r });
+    };
+    impulse("Δv₁ along the slip (m/s)", (ours.v1 - c.v1).dot(&s), -p_t / b.m[0], IMPULSE_TOLERANCE);
+    impulse("Δω₁ about n × ŝ (rad/s)", (ours.w1 - c.w1).dot(&axis), -lever(b.r[0]) * p_t / b.i[0], SPIN_TOLERANCE);
     if c.r2.is_some() {
-        let dv2 = p_t / b.m[1];
-        let dw2 = -lever(b.r[1]) * p_t / b.i[1];
-        rows.push(judged(row(
-            "Δv₂ along the slip (m/s)",
-            (ours.v2 - c.v2).dot(&s),
-            dv2,
-            dv2.abs(),
-            IMPULSE_TOLERANCE,
-            theory,
-        )));
-        rows.push(judged(row(
-            "Δω₂ about n × ŝ (rad/s)",
-            (ours.w2 - c.w2).dot(&axis),
-            dw2,
-            dw2.abs(),
-            SPIN_TOLERANCE,
-            theory,
-        )));
+        impulse("Δv₂ along the slip (m/s)", (ours.v2 - c.v2).dot(&s), p_t / b.m[1], IMPULSE_TOLERANCE);
+        impulse("Δω₂ about n × ŝ (rad/s)", (ours.w2 - c.w2).dot(&axis), -lever(b.r[1]) * p_t / b.i[1], SPIN_TOLERANCE);
     }
     // Still sliding at the end, forwards: the final slip along ŝ, over the initial one, is positive.
     let end = slip(&b, ours.v1, ours.w1, ours.v2, ours.w2).dot(&s) / v_s.norm();
