@@ -160,15 +160,20 @@ fn benchmarks(live: bool, store: bool) -> Result<i32, Error> {
     let theory: Vec<b::TheoryRow> = ours.iter().flat_map(|(_, rows)| rows.iter().cloned()).collect();
     let table = b::theory_markdown(&theory);
     let bad = theory.iter().filter(|r| !r.agrees()).count();
-    let worst =
-        |q: &dyn Fn(&b::TheoryRow) -> bool| theory.iter().filter(|r| q(r)).map(|r| r.difference).fold(0.0, f64::max);
+    let judged = || theory.iter().filter(|r| !r.information);
+    let worst = |q: &dyn Fn(&b::TheoryRow) -> bool| judged().filter(|r| q(r)).map(|r| r.difference).fold(0.0, f64::max);
+    let excess: Vec<f64> = theory.iter().filter(|r| r.information).map(|r| r.sablier / r.theory - 1.0).collect();
     println!(
-        "theory: {} of {} rows agree; largest differences: Hertz {:.2e}, impulse Δv {:.2e}, impulse Δω {:.2e}",
-        theory.len() - bad,
-        theory.len(),
+        "theory: {} of {} judged rows agree; largest differences: Hertz {:.2e}, impulse Δv {:.2e}, impulse Δω {:.2e}; \
+         {} information rows (damped, docs/validation.md §5b): friction impulse {:+.1} to {:+.1} % above μ P_n",
+        judged().filter(|r| r.agrees()).count(),
+        judged().count(),
         worst(&|r| r.test <= 3),
         worst(&|r| r.quantity.starts_with("Δv")),
         worst(&|r| r.quantity.starts_with("Δω")),
+        excess.len(),
+        100.0 * excess.iter().copied().fold(f64::INFINITY, f64::min),
+        100.0 * excess.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     );
     let dir = Path::new(if store { "validation/results" } else { "runs/validate" });
     std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
