@@ -351,6 +351,20 @@ fn check(scene: &Scene, force: bool, ignore_resources: bool, out: &Path) -> Resu
         c.top_radius,
         c.z_orifice
     );
+    let r = scene.rolling.rolling();
+    if r.model != sablier::contact::RollingModel::None {
+        println!(
+            "  rolling resistance {:?}: μ_r = {} (grain-grain), {} (grain-wall){}",
+            r.model,
+            r.pair.mu,
+            r.wall.mu,
+            if r.has_spring() {
+                format!(", η_r = {}, c_k = {}", r.pair.damping, r.pair.stiffness)
+            } else {
+                String::new()
+            }
+        );
+    }
     println!("{advice}");
     let unstable = match advice.check(dt) {
         Ok(()) => {
