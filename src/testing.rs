@@ -194,3 +194,25 @@ pub fn packed_box(n: usize, seed: u64) -> (Particles, Vec<Wall>) {
     ];
     (p, walls)
 }
+
+/// A small, fast scene for end-to-end tests: 150 grains dropped by random fill into a wide-orifice
+/// hopper (D = 12R), opened after 3 ms, discharging for 150 ms with reinsertion every 5 ms, no
+/// snapshot, VTK or checkpoint output.
+pub fn small_hopper_scene() -> crate::scene::Scene {
+    use crate::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Output, Scene};
+    Scene {
+        name: "small".into(),
+        grains: Grains { count: 150, ..Grains::default() },
+        geometry: Geometry { orifice_diameter: 0.06, ..Geometry::default() },
+        fill: Fill { method: FillMethod::Random, settle_min_time: 0.002, settle_max_time: 0.003, ..Fill::default() },
+        discharge: Discharge {
+            duration: 0.15,
+            reinsert_interval: 0.005,
+            transient: 0.0,
+            rate_bin: 0.005,
+            ..Discharge::default()
+        },
+        output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
+        ..Scene::default()
+    }
+}

@@ -184,28 +184,18 @@ fn rolling_resistance_changes_the_motion() {
 
 /// A run with EPSD rolling resistance checkpointed half-way (through bytes, format 7: the springs
 /// after the run) and resumed ends with the same bits as the run straight through: grains, springs,
-/// outflow. 150 grains of the small hopper of tests/scenes.rs, μ_r = 0.1 for grains and walls.
+/// outflow. 150 grains of the small hopper ([`sablier::testing::small_hopper_scene`]), μ_r = 0.1 for
+/// grains and walls.
 #[test]
 fn a_checkpoint_carries_the_rolling_springs() {
     use sablier::contact::{RollingKeys, ThesisContact};
     use sablier::io::checkpoint;
     use sablier::run::{Phase, Run};
-    use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Output, Scene};
+    use sablier::scene::Scene;
     let scene = Scene {
         name: "rolling".into(),
-        grains: Grains { count: 150, ..Grains::default() },
-        geometry: Geometry { orifice_diameter: 0.06, ..Geometry::default() },
-        fill: Fill { method: FillMethod::Random, settle_min_time: 0.002, settle_max_time: 0.003, ..Fill::default() },
-        discharge: Discharge {
-            duration: 0.15,
-            reinsert_interval: 0.005,
-            transient: 0.0,
-            rate_bin: 0.005,
-            ..Discharge::default()
-        },
-        output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
         rolling: RollingKeys { model: RollingModel::Epsd, mu: 0.1, ..RollingKeys::default() },
-        ..Scene::default()
+        ..sablier::testing::small_hopper_scene()
     };
     let dt = scene.time_step().unwrap();
     let bits = |r: &Run<ThesisContact>| {

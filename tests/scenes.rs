@@ -6,27 +6,12 @@ use sablier::contact::ThesisContact;
 use sablier::io::checkpoint;
 use sablier::run::{Phase, Run};
 use sablier::scene::Model;
-use sablier::scene::{Container, Discharge, Fill, FillMethod, Geometry, GeometryKind, Grains, Output, Scene, reinsert};
+use sablier::scene::{Container, Fill, FillMethod, Geometry, GeometryKind, Grains, Scene, reinsert};
 use sablier::{Error, Particles, Vec3};
 
-/// A small, fast scene: 150 grains dropped by random fill into a wide-orifice hopper (D = 12R),
-/// opened after 3 ms, discharging for 150 ms with reinsertion every 5 ms.
+/// The small hopper of the end-to-end tests ([`sablier::testing::small_hopper_scene`]).
 fn small_scene() -> Scene {
-    Scene {
-        name: "small".into(),
-        grains: Grains { count: 150, ..Grains::default() },
-        geometry: Geometry { orifice_diameter: 0.06, ..Geometry::default() },
-        fill: Fill { method: FillMethod::Random, settle_min_time: 0.002, settle_max_time: 0.003, ..Fill::default() },
-        discharge: Discharge {
-            duration: 0.15,
-            reinsert_interval: 0.005,
-            transient: 0.0,
-            rate_bin: 0.005,
-            ..Discharge::default()
-        },
-        output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
-        ..Scene::default()
-    }
+    sablier::testing::small_hopper_scene()
 }
 
 fn thesis_run(scene: Scene) -> Run<ThesisContact> {
