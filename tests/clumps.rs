@@ -173,20 +173,12 @@ fn colliding_trimers_conserve_momentum_and_members_never_touch() {
 #[test]
 fn dimer_hopper_fills_discharges_and_reinserts() {
     use sablier::run::Run;
-    use sablier::scene::{Discharge, Fill, FillMethod, Geometry, Grains, Output, Scene, Shape};
+    use sablier::scene::{Geometry, Grains, Scene, Shape};
+    // The small hopper of the end-to-end tests with 120 dimers and a wider orifice.
     let scene = Scene {
         grains: Grains { count: 120, shape: Shape::Dimer, ..Grains::default() },
         geometry: Geometry { orifice_diameter: 0.08, ..Geometry::default() },
-        fill: Fill { method: FillMethod::Random, settle_min_time: 0.002, settle_max_time: 0.003, ..Fill::default() },
-        discharge: Discharge {
-            duration: 0.15,
-            reinsert_interval: 0.005,
-            transient: 0.0,
-            rate_bin: 0.005,
-            ..Discharge::default()
-        },
-        output: Output { snapshot_interval: 0.0, vtk_interval: 0.0, checkpoint_interval: 0.0, ..Output::default() },
-        ..Scene::default()
+        ..sablier::testing::small_hopper_scene()
     };
     let dt = scene.time_step().unwrap();
     let mut run = Run::<ThesisContact>::new(scene.clone(), dt).unwrap();
