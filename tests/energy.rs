@@ -226,3 +226,104 @@ fn stored_energies_are_the_laws_own() {
     let glass = sablier::contact::Material { young: 4.8e10, poisson: 0.2 };
     check("Hertz-Mindlin, rigid wall", sablier::contact::HertzMindlin::of_pair(glass, None, 0.9, 0.35, false));
 }
+
+/// A random contact with rolling resistance never gains energy (issue 22, property test). One
+/// sphere (R = 5 mm, 2500 kg/m³) meets a second sphere or a rigid plane at a random speed
+/// (0.05-1 m/s), incidence (5-90°) and spin (up to 2 v/R about a random axis), pressed on by a
+/// random gravity (0-20 m/s², towards the other body), under the LIGGGHTS law (e = 0.5-0.95,
+/// μ = 0.1-0.8) with CDT or EPSD (μ_r = 0.01-0.5, η_r = 0-1), 20 ms at Δt = 1 µs (t_c/100 at the
+/// fastest impact). The ledger's rolling part (the couple's work on the relative rotation less the
+/// EPSD spring's energy, [`sablier::world::ledger`]) is checked:
+/// - CDT opposes the relative rotation, but its couple is held over a step in which the relative
+///   spin may reverse (the chatter near rest of a constant-torque model, which Ai et al. 2011 discuss for their
+///   type A): the running total may dip by
+///   at most one step's couple impulse on the relative spin, (M_m Δt)²/I_r, M_m = μ_r R* F_el at the
+///   largest overlap (one run of 256 cases: 1 of 138 CDT cases
+///   dips, to 0.075 of it).
+/// - EPSD's stiffness k_r = c_k k_n μ_r² R*² follows the secant normal stiffness k_n ∝ √ξ, so at a
+///   fixed spring torque its stored energy |M|²/(2 k_r) rises as the overlap shrinks, without work
+///   (the LIGGGHTS tangential spring alike, above): the running total may dip while a contact
+///   unloads, by less than the energy the spring holds (the same run: 2 of 118
+///   dip, to 0.10 of what it held).
+/// - Either model ends with a loss: the total at the end ≥ −1e-9 of the stake (measured: ≥ +5e-7).
+/// - The balance closes to 1e-3 of the energy at stake (kinetic at the start plus gravity's
+///   work; Verlet's error is ~(Δt/t_c)² = 1e-4 of it per collision, the elastic tests above);
+///   measured ≤ 3.7e-5.
+///
+/// Mutations caught: CDT's couple with its sign flipped (it drives the relative rotation) fails
+/// the first check; EPSD's spring wound the wrong way fails the second.
+mod rolling_property {
+    use super::*;
+    use proptest::prelude::*;
+    use sablier::Particles;
+
+    fn unit(a: f64, b: f64) -> Vec3 {
+        let (ct, st) = (a.cos(), a.sin());
+        Vec3::new(st * b.cos(), st * b.sin(), ct)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn a_rolling_contact_never_gains_energy(
+            wall in any::<bool>(), epsd in any::<bool>(),
+            mu_r in 0.01..0.5f64, eta in 0.0..1.0f64, e in 0.5..0.95f64, mu in 0.1..0.8f64,
+            speed in 0.05..1.0f64, incidence in 5.0..90.0f64, g in 0.0..20.0f64,
+            spin_axis in (0.0..std::f64::consts::PI, 0.0..std::f64::consts::TAU), spin in 0.0..2.0f64,
+            tangent_angle in 0.0..std::f64::consts::TAU,
+        ) {
+            const R: f64 = 5e-3;
+            let n = Vec3::z();
+            let t = Vec3::new(tangent_angle.cos(), tangent_angle.sin(), 0.0);
+            let a = incidence.to_radians();
+            let v = (t * a.cos() - n * a.sin()) * speed;
+            let w = unit(spin_axis.0, spin_axis.1) * (spin * speed / R);
+            let mut p = Particles::new(false);
+            let mut walls = Vec::new();
+            if wall {
+                walls.push(Wall::new("plane", WallShape::Plane { point: Vec3::zeros(), normal: n }));
+                p.push_sphere(n * (R + 1e-5), v, w, R, 2500.0).unwrap();
+            } else {
+                // The lower sphere moves the other way, so the pair's centre of mass is at rest.
+                p.push_sphere(-n * (R + 5e-6), -v, -w, R, 2500.0).unwrap();
+                p.push_sphere(n * (R + 5e-6), v, w, R, 2500.0).unwrap();
+            }
+            let law = LiggghtsHertzHistory::from_material(1e8, 0.3, e, mu);
+            let rp = RollingParams { mu: mu_r, damping: eta, stiffness: 2.25 };
+            let model = if epsd { RollingModel::Epsd } else { RollingModel::Cdt };
+            // Gravity presses the upper sphere down and, between two spheres, the lower one up
+            // (two opposite constant forces are not a field; the pair case takes g = 0 instead).
+            let gravity = if wall { -n * g } else { Vec3::zeros() };
+            let mut world = World::new(p, walls, law, gravity, 1e-6, Integrator::VelocityVerlet, 1e-3)
+                .unwrap()
+                .with_wall_law(law)
+                .with_rolling(Rolling { model, pair: rp, wall: rp });
+            world.step().unwrap();
+            let mut ledger = EnergyLedger::open(&world).unwrap();
+            let (mut least, mut held, mut overlap) = (0.0f64, 0.0f64, 0.0f64);
+            for _ in 0..20_000 {
+                ledger.step(&mut world).unwrap();
+                least = least.min(ledger.pairs.rolling + ledger.walls.rolling);
+                held = held.max(ledger.energy(&world).rolling_springs);
+                let x = &world.particles.position;
+                overlap = overlap.max(if wall { R - x[0].z } else { 2.0 * R - (x[1] - x[0]).norm() });
+            }
+            // One step's chatter of CDT's couple (below): the relative spin's moment of inertia is
+            // I = 0.4 m R² at a wall and I/2 between two equal spheres (each takes the couple).
+            let (m, r_eff) = (world.particles.mass[0], if wall { R } else { R / 2.0 });
+            let inertia = if wall { 0.4 * m * R * R } else { 0.2 * m * R * R };
+            let chatter = (mu_r * r_eff * law.elastic_normal(r_eff, overlap) * 1e-6).powi(2) / inertia;
+            let e_now = ledger.energy(&world);
+            let stake = ledger.start.kinetic + (ledger.start.gravity - e_now.gravity).abs();
+            let end = ledger.pairs.rolling + ledger.walls.rolling;
+            if epsd {
+                prop_assert!(least >= -held - 1e-12 * stake, "rolling part fell to {least:e} J, the spring held {held:e} J");
+            } else {
+                prop_assert!(least >= -chatter, "CDT's rolling part fell to {least:e} J (one step's chatter {chatter:e} J)");
+            }
+            prop_assert!(end >= -1e-9 * stake, "the contact gained {:e} J by its rolling couple", -end);
+            let imbalance = ledger.imbalance(&world).abs();
+            prop_assert!(imbalance <= 1e-3 * stake, "imbalance {imbalance:e} J of {stake:e} J");
+        }
+    }
+}
