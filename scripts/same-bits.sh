@@ -6,8 +6,8 @@
 # are reported as such (scripts/checkpoint-state.py).
 #   scripts/same-bits.sh OLD_BINARY NEW_BINARY [--checkpoints]
 # Cases: the small hopper with the thesis law (Gear-5 and Verlet) and the LIGGGHTS law (Gear-5 and
-# Verlet), the thesis law with the contact-point spring, the dimer clump hopper and the silo, each
-# settled briefly and discharged for 0.05 s.
+# Verlet), the thesis law with the contact-point spring, the dimer clump hopper, the silo, and rolling
+# resistance (EPSD with the thesis law, CDT with LIGGGHTS'), each settled briefly and discharged for 0.05 s.
 set -euo pipefail
 old=$1; new=$2; cps=${3:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -21,6 +21,8 @@ cases=(
   "thesis_contact_point|--set model.spring=contact_point --set integration.integrator=verlet"
   "clumps|$root/scenes/dimer_hopper.toml --set grains.count=300"
   "silo|$root/scenes/silo.toml --set grains.count=1000"
+  "thesis_epsd|--set rolling.model=epsd --set rolling.mu=0.1 --set integration.integrator=verlet"
+  "liggghts_cdt|--set model.kind=liggghts --set rolling.model=cdt --set rolling.mu=0.1 --set integration.integrator=verlet"
 )
 fail=0
 for c in "${cases[@]}"; do

@@ -442,10 +442,11 @@ fn check(scene: &Scene, force: bool, ignore_resources: bool, out: &Path) -> Resu
             r.model,
             r.pair.mu,
             r.wall.mu,
-            if r.has_spring() {
-                format!(", η_r = {}, c_k = {}", r.pair.damping, r.pair.stiffness)
-            } else {
-                String::new()
+            match r.model {
+                sablier::contact::RollingModel::Epsd =>
+                    format!(", η_r = {}, c_k = {}", r.pair.damping, r.pair.stiffness),
+                sablier::contact::RollingModel::Epsd2 => ", k_r = k_t R*², no dashpot".to_string(),
+                _ => String::new(),
             }
         );
     }

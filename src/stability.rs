@@ -139,14 +139,16 @@ pub enum Limiter {
 /// `ω_r = 1.68 μ_r √(k_n/m)` between equal spheres and `2.37 μ_r √(k_n/m)` at a wall.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RollingScales {
-    /// Rolling stiffness `k_r = c_k k_n μ_r² R*²` (N m/rad), `k_n = F_el/ξ` the law's secant stiffness.
+    /// Rolling stiffness (N m/rad): EPSD's `k_r = c_k k_n μ_r² R*²`, `k_n = F_el/ξ` the law's secant
+    /// stiffness; EPSD2's `k_t R*²`, `k_t` the law's tangential stiffness.
     pub stiffness: f64,
     /// Moment of inertia of the spin about the centres `I = 0.4 m* R²` (kg m²) for solid spheres of
     /// radius R (`0.2 m R²` between two equal spheres, `0.4 m R²` at a wall).
     pub inertia: f64,
     /// Angular frequency `ω_r = √(k_r/I)` (rad/s).
     pub omega: f64,
-    /// Damping rate `λ_r = C_r/I` with `C_r = 2 η_r √(I_r k_r)`, `I_r = 1.4 m* R²` (1/s).
+    /// Damping rate `λ_r = C_r/I` with `C_r = 2 η_r √(I_r k_r)`, `I_r = 1.4 m* R²` (1/s); zero for
+    /// EPSD2 (no dashpot).
     pub lambda: f64,
     /// Stability limit of the integrator for this spring (s).
     pub limit: f64,
@@ -266,7 +268,7 @@ pub use crate::contact::Linearise;
 /// Each contact type is linearised at an upper bound of its peak overlap ([`Linearise::peak_overlap`]),
 /// hence of its stiffness and damping. The tangential spring of a sphere
 /// acts on an effective mass `m*/(1 + m* R²/I) = (2/7) m*`, so its rates are scaled by 7/2.
-/// An EPSD rolling spring (docs/model.md §5b) is the oscillator of [`RollingScales`] at the same
+/// An EPSD or EPSD2 rolling spring (docs/model.md §5b) is the oscillator of [`RollingScales`] at the same
 /// overlap: grain-grain pairs take `rolling.pair`, walls and the orifice edge `rolling.wall`.
 pub fn advise<L: Linearise + ContactLaw>(
     law: &L,
@@ -310,11 +312,19 @@ pub fn advise<L: Linearise + ContactLaw>(
             let (wt, lt) = ((3.5 * kt / m_eff).sqrt(), 3.5 * ct / m_eff);
             lim = lim.min(stability_limit(integrator, wt, lt));
         }
-        let rolling = (rolling.model == RollingModel::Epsd && roll.mu > 0.0).then(|| {
-            let stiffness = roll.stiffness * law.normal_stiffness_lanes(r_eff, overlap) * (roll.mu * r_eff).powi(2);
+        let spring = match rolling.model {
+            RollingModel::Epsd => Some((
+                roll.stiffness * law.normal_stiffness_lanes(r_eff, overlap) * (roll.mu * r_eff).powi(2),
+                roll.damping,
+            )),
+            // EPSD2: k_r = k_t R*², no dashpot.
+            RollingModel::Epsd2 => Some((law.tangential_stiffness_lanes(r_eff, overlap) * r_eff * r_eff, 0.0)),
+            RollingModel::None | RollingModel::Cdt => None,
+        };
+        let rolling = spring.filter(|&(k, _)| roll.mu > 0.0 && k > 0.0).map(|(stiffness, damping)| {
             let inertia = 0.4 * m_eff * r_min * r_min;
             let omega = (stiffness / inertia).sqrt();
-            let lambda = 2.0 * roll.damping * (1.4 * m_eff * r_min * r_min * stiffness).sqrt() / inertia;
+            let lambda = 2.0 * damping * (1.4 * m_eff * r_min * r_min * stiffness).sqrt() / inertia;
             RollingScales { stiffness, inertia, omega, lambda, limit: stability_limit(integrator, omega, lambda) }
         });
         let contact_limit = lim.min(rolling.map_or(f64::INFINITY, |r| r.limit));

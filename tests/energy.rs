@@ -231,24 +231,26 @@ fn stored_energies_are_the_laws_own() {
 /// sphere (R = 5 mm, 2500 kg/m³) meets a second sphere or a rigid plane at a random speed
 /// (0.05-1 m/s), incidence (5-90°) and spin (up to 2 v/R about a random axis), pressed on by a
 /// random gravity (0-20 m/s², towards the other body), under the LIGGGHTS law (e = 0.5-0.95,
-/// μ = 0.1-0.8) with CDT or EPSD (μ_r = 0.01-0.5, η_r = 0-1), 20 ms at Δt = 1 µs (t_c/100 at the
+/// μ = 0.1-0.8) with CDT, EPSD or EPSD2 (μ_r = 0.01-0.5, η_r = 0-1), 20 ms at Δt = 1 µs (t_c/100 at the
 /// fastest impact). The ledger's rolling part (the couple's work on the relative rotation less the
 /// EPSD spring's energy, [`sablier::world::ledger`]) is checked:
 /// - CDT opposes the relative rotation, but its couple is held over a step in which the relative
 ///   spin may reverse (the chatter near rest of a constant-torque model, which Ai et al. 2011 discuss for their
 ///   type A): the running total may dip by
 ///   at most one step's couple impulse on the relative spin, (M_m Δt)²/I_r, M_m = μ_r R* F_el at the
-///   largest overlap (one run of 256 cases: 1 of 138 CDT cases
-///   dips, to 0.075 of it).
+///   largest overlap (one run of 256 cases, 2026-12-23: 1 of 138 CDT cases dips, to 0.075 of
+///   it; another, with EPSD2 drawn too: none of 105).
 /// - EPSD's stiffness k_r = c_k k_n μ_r² R*² follows the secant normal stiffness k_n ∝ √ξ, so at a
 ///   fixed spring torque its stored energy |M|²/(2 k_r) rises as the overlap shrinks, without work
 ///   (the LIGGGHTS tangential spring alike, above): the running total may dip while a contact
 ///   unloads, by less than the energy the spring holds (the same run: 2 of 118
-///   dip, to 0.10 of what it held).
-/// - Either model ends with a loss: the total at the end ≥ −1e-9 of the stake (measured: ≥ +5e-7).
+///   dip, to 0.10 of what it held; the other: 1 of 81, to 0.13). EPSD2's k_r = k_t R*² follows
+///   Mindlin's k_t ∝ √ξ in the same way (12 of 71 dip, to 0.44 of what the spring held: its spring
+///   is ~50× stiffer at the same cap, so it holds less and is at its cap more often).
+/// - Every model ends with a loss: the total at the end ≥ −1e-9 of the stake (measured: ≥ +5e-7).
 /// - The balance closes to 1e-3 of the energy at stake (kinetic at the start plus gravity's
 ///   work; Verlet's error is ~(Δt/t_c)² = 1e-4 of it per collision, the elastic tests above);
-///   measured ≤ 3.7e-5.
+///   measured ≤ 3.7e-5 (the other run: ≤ 8.6e-5).
 ///
 /// Mutations caught: CDT's couple with its sign flipped (it drives the relative rotation) fails
 /// the first check; EPSD's spring wound the wrong way fails the second.
@@ -266,7 +268,7 @@ mod rolling_property {
         #![proptest_config(ProptestConfig::with_cases(256))]
         #[test]
         fn a_rolling_contact_never_gains_energy(
-            wall in any::<bool>(), epsd in any::<bool>(),
+            wall in any::<bool>(), pick in 0..3usize,
             mu_r in 0.01..0.5f64, eta in 0.0..1.0f64, e in 0.5..0.95f64, mu in 0.1..0.8f64,
             speed in 0.05..1.0f64, incidence in 5.0..90.0f64, g in 0.0..20.0f64,
             spin_axis in (0.0..std::f64::consts::PI, 0.0..std::f64::consts::TAU), spin in 0.0..2.0f64,
@@ -290,7 +292,7 @@ mod rolling_property {
             }
             let law = LiggghtsHertzHistory::from_material(1e8, 0.3, e, mu);
             let rp = RollingParams { mu: mu_r, damping: eta, stiffness: 2.25 };
-            let model = if epsd { RollingModel::Epsd } else { RollingModel::Cdt };
+            let model = [RollingModel::Cdt, RollingModel::Epsd, RollingModel::Epsd2][pick];
             // Gravity presses the upper sphere down and, between two spheres, the lower one up
             // (two opposite constant forces are not a field; the pair case takes g = 0 instead).
             let gravity = if wall { -n * g } else { Vec3::zeros() };
@@ -316,7 +318,7 @@ mod rolling_property {
             let e_now = ledger.energy(&world);
             let stake = ledger.start.kinetic + (ledger.start.gravity - e_now.gravity).abs();
             let end = ledger.pairs.rolling + ledger.walls.rolling;
-            if epsd {
+            if model != RollingModel::Cdt {
                 prop_assert!(least >= -held - 1e-12 * stake, "rolling part fell to {least:e} J, the spring held {held:e} J");
             } else {
                 prop_assert!(least >= -chatter, "CDT's rolling part fell to {least:e} J (one step's chatter {chatter:e} J)");

@@ -51,10 +51,14 @@ fn resting_sphere_with(r: Rolling, g: Vec3) -> World<HertzMindlin> {
 /// step where v ≤ 0: one step of 1e-5 s at a ≤ 0.7 m/s² is 7e-6 m/s). EPSD runs without its
 /// dashpot (η_r = 0): the dashpot acts only while the spring is below its cap, here during the
 /// wind-up after the kick, where its torque 2 η_r √(I_r k_r) ω is 10-40× the cap; with η_r = 0.3
-/// the sphere stops 2.15 % short at each μ_r (printed; Ai's model as written).
+/// the sphere stops 2.15 % short at each μ_r (printed; Ai's model as written). EPSD2 (k_r = k_t R²,
+/// wound up within μ_r F_n/(k_t R) ≈ 2e-5 rad) has no dashpot: its η_r = 0.3 is not read, and it
+/// stops at the same distance within 1 %.
 #[test]
 fn a_rolling_sphere_stops_after_the_predicted_distance() {
-    for (model, damping) in [(RollingModel::Cdt, 0.0), (RollingModel::Epsd, 0.0), (RollingModel::Epsd, 0.3)] {
+    for (model, damping) in
+        [(RollingModel::Cdt, 0.0), (RollingModel::Epsd, 0.0), (RollingModel::Epsd, 0.3), (RollingModel::Epsd2, 0.3)]
+    {
         for mu_r in [0.02, 0.05, 0.1] {
             let mut w = resting_sphere_with(rolling_damped(model, mu_r, damping), Vec3::new(0.0, 0.0, -G));
             let v0 = 0.1;
@@ -74,7 +78,7 @@ fn a_rolling_sphere_stops_after_the_predicted_distance() {
                 "{model:?} η_r = {damping} μ_r = {mu_r}: stopped after {d:.6} m in {t:.4} s (theory {expect:.6} m, {:+.2} %)",
                 100.0 * (d / expect - 1.0)
             );
-            if damping == 0.0 {
+            if damping == 0.0 || model == RollingModel::Epsd2 {
                 assert!((d / expect - 1.0).abs() < 0.01, "{model:?} μ_r = {mu_r}: {d} m against {expect} m");
             } else {
                 assert!(d < expect && d > 0.95 * expect, "{model:?} η_r = {damping}: {d} m against {expect} m");
@@ -92,6 +96,11 @@ fn a_rolling_sphere_stops_after_the_predicted_distance() {
 /// spring's give, then stands: it moves less than 1e-9 m between 0.25 and 0.5 s after the tilt,
 /// and its give is within 2× the rolling spring's. Above, at tan α = 2 μ_r, it rolls down with
 /// a = (5/7) g (sin α − μ_r cos α), under either model: the distance after 0.2 s within 1 %.
+/// EPSD2 likewise: its rolling spring, `k_r = k_t R²`, gives `m g sin α / k_t`, as much as the
+/// tangential spring under the same force; the give of both, `2 m g sin α / k_t` statically, is
+/// checked within 2 % at 0.25 s, when the tangential dashpot has damped the springs' ringing out
+/// (the creep after is under 1e-9 m; the lever R − δ/2 and k_t read at the final overlap are
+/// 1e-4-order effects).
 #[test]
 fn on_an_incline_a_sphere_rests_below_the_critical_angle_and_rolls_above() {
     let mu_r = 0.05;
@@ -116,7 +125,24 @@ fn on_an_incline_a_sphere_rests_below_the_critical_angle_and_rolls_above() {
     println!("EPSD, tan α = 0.5 μ_r: gave {give:.3e} m (rolling spring {rolling_give:.3e} m), then {creep:.1e} m");
     assert!(creep < 1e-9, "the sphere crept {creep} m below the critical angle");
     assert!(give < 2.0 * rolling_give, "it gave {give} m, the rolling spring {rolling_give} m");
-    for model in [RollingModel::Cdt, RollingModel::Epsd] {
+    // EPSD2: k_r = k_t R², so the rolling spring gives m g sin α / k_t, as much as the tangential
+    // spring holding the same force m g sin α: the static give is 2 m g sin α / k_t.
+    {
+        use sablier::contact::ContactLaw;
+        let mut w = resting_sphere(RollingModel::Epsd2, mu_r, Vec3::new(0.0, 0.0, -G));
+        w.gravity = gravity(0.5 * mu_r);
+        let x0 = w.particles.position[0];
+        w.run_steps(25_000).unwrap();
+        let x1 = w.particles.position[0];
+        w.run_steps(25_000).unwrap();
+        let (give, creep) = ((x1 - x0).norm(), (w.particles.position[0] - x1).norm());
+        let k_t = law().tangential_stiffness_lanes(R, R - w.particles.position[0].z);
+        let statics = 2.0 * mass * G * a.sin() / k_t;
+        println!("EPSD2, tan α = 0.5 μ_r: gave {give:.3e} m (static springs {statics:.3e} m), then {creep:.1e} m");
+        assert!(creep < 1e-9, "EPSD2: the sphere crept {creep} m below the critical angle");
+        assert!((give / statics - 1.0).abs() < 0.02, "EPSD2: it gave {give} m, the springs {statics} m");
+    }
+    for model in [RollingModel::Cdt, RollingModel::Epsd, RollingModel::Epsd2] {
         let mut w = resting_sphere(model, mu_r, Vec3::new(0.0, 0.0, -G));
         let tan = 2.0 * mu_r;
         w.gravity = gravity(tan);
@@ -130,12 +156,12 @@ fn on_an_incline_a_sphere_rests_below_the_critical_angle_and_rolls_above() {
     }
 }
 
-/// The packed box of 3,000 grains with EPSD rolling resistance (and with CDT): the same bits on 1,
+/// The packed box of 3,000 grains with EPSD rolling resistance (and with CDT and EPSD2): the same bits on 1,
 /// 2 and 3 threads over 400 steps, rebuilds and re-sorting included (the springs are carried by
 /// the list like the tangential history, and summed in the same fixed order).
 #[test]
 fn rolling_resistance_gives_the_same_bits_on_any_thread_count() {
-    for model in [RollingModel::Cdt, RollingModel::Epsd] {
+    for model in [RollingModel::Cdt, RollingModel::Epsd, RollingModel::Epsd2] {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let (p, walls) = sablier::testing::packed_box(3_000, 11);
@@ -145,7 +171,7 @@ fn rolling_resistance_gives_the_same_bits_on_any_thread_count() {
             w.sort_grains = true;
             pool.install(|| w.run_steps(400)).unwrap();
             assert!(w.neighbours.builds >= 4 && w.contact_count() > 1_000, "{threads} threads: rebuilds and contacts");
-            if model == RollingModel::Epsd {
+            if model != RollingModel::Cdt {
                 assert!(w.neighbours.pair_rolling.iter().any(|s| s.norm() > 0.0), "springs wound up");
             }
             let p = &w.particles;
@@ -182,7 +208,7 @@ fn rolling_resistance_changes_the_motion() {
     assert!(with < 0.99 * without, "rolling resistance should slow the spins: {with} against {without}");
 }
 
-/// A run with EPSD rolling resistance checkpointed half-way (through bytes, format 7: the springs
+/// A run with EPSD (and one with EPSD2) rolling resistance checkpointed half-way (through bytes, format 7: the springs
 /// after the run) and resumed ends with the same bits as the run straight through: grains, springs,
 /// outflow. 150 grains of the small hopper ([`sablier::testing::small_hopper_scene`]), μ_r = 0.1 for
 /// grains and walls.
@@ -192,46 +218,48 @@ fn a_checkpoint_carries_the_rolling_springs() {
     use sablier::io::checkpoint;
     use sablier::run::{Phase, Run};
     use sablier::scene::Scene;
-    let scene = Scene {
-        name: "rolling".into(),
-        rolling: RollingKeys { model: RollingModel::Epsd, mu: 0.1, ..RollingKeys::default() },
-        ..sablier::testing::small_hopper_scene()
-    };
-    let dt = scene.time_step().unwrap();
-    let bits = |r: &Run<ThesisContact>| {
-        let p = &r.world.particles;
-        let nl = &r.world.neighbours;
-        p.position
-            .iter()
-            .chain(&p.velocity)
-            .chain(&p.omega)
-            .chain(&nl.pair_rolling)
-            .chain(&nl.wall_rolling)
-            .flat_map(|v| [v.x, v.y, v.z])
-            .map(f64::to_bits)
-            .collect::<Vec<_>>()
-    };
-    let n = 50_000;
-    let mut straight = Run::<ThesisContact>::new(scene.clone(), dt).unwrap();
-    for _ in 0..2 * n {
-        straight.step().unwrap();
+    for model in [RollingModel::Epsd, RollingModel::Epsd2] {
+        let scene = Scene {
+            name: "rolling".into(),
+            rolling: RollingKeys { model, mu: 0.1, ..RollingKeys::default() },
+            ..sablier::testing::small_hopper_scene()
+        };
+        let dt = scene.time_step().unwrap();
+        let bits = |r: &Run<ThesisContact>| {
+            let p = &r.world.particles;
+            let nl = &r.world.neighbours;
+            p.position
+                .iter()
+                .chain(&p.velocity)
+                .chain(&p.omega)
+                .chain(&nl.pair_rolling)
+                .chain(&nl.wall_rolling)
+                .flat_map(|v| [v.x, v.y, v.z])
+                .map(f64::to_bits)
+                .collect::<Vec<_>>()
+        };
+        let n = 50_000;
+        let mut straight = Run::<ThesisContact>::new(scene.clone(), dt).unwrap();
+        for _ in 0..2 * n {
+            straight.step().unwrap();
+        }
+        let mut first = Run::<ThesisContact>::new(scene, dt).unwrap();
+        for _ in 0..n {
+            first.step().unwrap();
+        }
+        assert_eq!(first.phase, Phase::Discharging, "the checkpoint should fall in the discharge");
+        assert!(first.world.neighbours.pair_rolling.iter().any(|s| s.norm() > 0.0), "wound springs to carry");
+        assert!(first.world.neighbours.wall_rolling.iter().any(|s| s.norm() > 0.0), "wound wall springs to carry");
+        let bytes = checkpoint::to_bytes(&first);
+        assert_eq!(bytes[8..12], 7u32.to_le_bytes());
+        drop(first);
+        let mut resumed = checkpoint::from_bytes::<ThesisContact>(&bytes, "memory").unwrap();
+        assert_eq!(resumed.world.rolling, straight.world.rolling, "the rolling resistance comes from the scene");
+        for _ in 0..n {
+            resumed.step().unwrap();
+        }
+        assert_eq!(bits(&straight), bits(&resumed), "{model:?}");
     }
-    let mut first = Run::<ThesisContact>::new(scene, dt).unwrap();
-    for _ in 0..n {
-        first.step().unwrap();
-    }
-    assert_eq!(first.phase, Phase::Discharging, "the checkpoint should fall in the discharge");
-    assert!(first.world.neighbours.pair_rolling.iter().any(|s| s.norm() > 0.0), "wound springs to carry");
-    assert!(first.world.neighbours.wall_rolling.iter().any(|s| s.norm() > 0.0), "wound wall springs to carry");
-    let bytes = checkpoint::to_bytes(&first);
-    assert_eq!(bytes[8..12], 7u32.to_le_bytes());
-    drop(first);
-    let mut resumed = checkpoint::from_bytes::<ThesisContact>(&bytes, "memory").unwrap();
-    assert_eq!(resumed.world.rolling, straight.world.rolling, "the rolling resistance comes from the scene");
-    for _ in 0..n {
-        resumed.step().unwrap();
-    }
-    assert_eq!(bits(&straight), bits(&resumed));
 }
 
 /// The time-step advice bounds the EPSD rolling spring (`sablier::stability::RollingScales`): its

@@ -82,6 +82,10 @@ impl ContactLaw for HertzMindlin {
     fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
         self.0.normal_stiffness_lanes(r_eff, overlap)
     }
+    #[inline(always)]
+    fn tangential_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        self.0.tangential_stiffness_lanes(r_eff, overlap)
+    }
     fn with_friction(self, mu_static: f64, mu_dynamic: f64) -> Self {
         Self(self.0.with_friction(mu_static, mu_dynamic))
     }

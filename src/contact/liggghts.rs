@@ -71,6 +71,12 @@ impl ContactLaw for LiggghtsHertzHistory {
         T::splat(4.0 / 3.0 * self.y_star.0) * (r_eff * overlap).sqrt()
     }
 
+    /// `k_t = 8 G* √(R* δ)`, the Mindlin spring of LIGGGHTS' `tangential history`.
+    #[inline(always)]
+    fn tangential_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
+        T::splat(8.0 * self.g_star) * (r_eff * overlap).sqrt()
+    }
+
     fn with_friction(mut self, mu_static: f64, _mu_dynamic: f64) -> Self {
         self.mu = mu_static;
         self

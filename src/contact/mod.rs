@@ -144,6 +144,11 @@ pub trait ContactLaw: Copy + Send + Sync + std::fmt::Debug + Serialize + serde::
     /// ([`rolling`], Ai et al. 2011: `k_r = 2.25 k_n μ_r² R*²`).
     fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T;
 
+    /// The stiffness of the law's tangential spring (N/m), per lane, at `R*` `r_eff` (m) and
+    /// overlap `overlap` (m); zero for a law without one: what the EPSD2 rolling spring scales
+    /// with ([`rolling`], LIGGGHTS `epsd2`: `k_r = k_t R*²`).
+    fn tangential_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T;
+
     /// Whether the law reads [`ContactGeometry::contact_point_velocity`]; the wall contacts compute
     /// it only then.
     #[inline]
@@ -178,6 +183,11 @@ impl ContactLaw for HertzFrictionless {
     #[inline(always)]
     fn normal_stiffness_lanes<T: Lane>(&self, r_eff: T, overlap: T) -> T {
         T::splat(self.e.0) * (r_eff * overlap).sqrt()
+    }
+    /// Frictionless: no tangential spring.
+    #[inline(always)]
+    fn tangential_stiffness_lanes<T: Lane>(&self, _r_eff: T, _overlap: T) -> T {
+        T::splat(0.0)
     }
 }
 

@@ -1,7 +1,7 @@
 //! Rolling resistance: a torque that opposes the relative rolling of two bodies in contact, an
 //! option of every contact law (the scene's `[rolling]` table). Two models of Ai, Chen, Rotter &
 //! Ooi (Powder Technol. 206, 269, 2011), the ones LIGGGHTS offers as `rolling_friction cdt` and
-//! `epsd` and that Rocky and Lethe recommend for piles and silos:
+//! `epsd` and that Rocky and Lethe recommend for piles and silos, and LIGGGHTS' variant `epsd2`:
 //!
 //! - **CDT** (constant directional torque, Ai's type A, eq. 9): `M_r = −μ_r R* F_n ω̂_r`, where
 //!   `ω_r = ω_i − ω_j` less its part along the normal (the twist is not resisted) and `ω̂_r` its
@@ -16,6 +16,12 @@
 //!   `M_r = M_k + M_d` acts on `i`, `−M_r` on `j`. The spring lives in the contact's history (it
 //!   is carried by the neighbour list and the checkpoint) and is kept in the tangent plane by
 //!   dropping its normal part each step.
+//! - **EPSD2** (LIGGGHTS `rolling_friction epsd2`, after Iwashita & Oda, J. Eng. Mech. 124, 285,
+//!   1998): EPSD's spring and cap with the rolling stiffness `k_r = k_t R*²`, `k_t` the law's
+//!   tangential stiffness at the contact (Mindlin's `8 G* √(R* ξ)` for the LIGGGHTS and
+//!   Hertz-Mindlin laws, the constant `k_t` of eq. 4.17 for the thesis law, zero for a frictionless
+//!   law: no spring), and no dashpot ("the viscous damping torque M_rd is disabled at all",
+//!   LIGGGHTS' `epsd2` page).
 //!
 //! `F_n` is, as LIGGGHTS documents each model, the elastic normal force `k_n ξ` for CDT (its `cdt`
 //! torque is `μ_r k_n δ_n R*`) and the magnitude of the law's normal force, damping included, for
@@ -41,6 +47,20 @@ pub enum RollingModel {
     Cdt,
     /// Elastic-plastic spring-dashpot (Ai et al. type C).
     Epsd,
+    /// EPSD with the rolling stiffness `k_t R*²` and no dashpot (LIGGGHTS `epsd2`).
+    Epsd2,
+}
+
+impl RollingModel {
+    /// The rolling stiffness `k_r` (N m/rad) of a model with a spring, at normal stiffness `k_n`
+    /// and tangential stiffness `k_t` (N/m) and `R*` `r_eff` (m); zero for a model without one.
+    pub fn spring_stiffness(self, p: &RollingParams, k_n: f64, k_t: f64, r_eff: f64) -> f64 {
+        match self {
+            RollingModel::None | RollingModel::Cdt => 0.0,
+            RollingModel::Epsd => ElasticPlastic::stiffness(p, k_n, k_t, r_eff),
+            RollingModel::Epsd2 => TangentialElasticPlastic::stiffness(p, k_n, k_t, r_eff),
+        }
+    }
 }
 
 /// The parameters of one contact kind (grain-grain or grain-wall).
@@ -74,9 +94,9 @@ impl Rolling {
         wall: RollingParams { mu: 0.0, damping: 0.0, stiffness: 0.0 },
     };
 
-    /// Whether the model keeps a spring per contact (EPSD).
+    /// Whether the model keeps a spring per contact (EPSD, EPSD2).
     pub fn has_spring(&self) -> bool {
-        self.model == RollingModel::Epsd
+        matches!(self.model, RollingModel::Epsd | RollingModel::Epsd2)
     }
 }
 
@@ -87,15 +107,15 @@ impl Rolling {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RollingKeys {
-    /// `"none"`, `"cdt"` or `"epsd"`.
+    /// `"none"`, `"cdt"`, `"epsd"` or `"epsd2"`.
     pub model: RollingModel,
     /// Coefficient of rolling friction of grain-grain contacts (dimensionless, ≥ 0).
     pub mu: f64,
     /// Coefficient of rolling friction of grain-wall contacts; unset: `mu`.
     pub wall_mu: Option<f64>,
-    /// EPSD viscous damping ratio η_r, in [0, 1].
+    /// EPSD viscous damping ratio η_r, in [0, 1] (EPSD2 has no dashpot and does not read it).
     pub damping: f64,
-    /// EPSD stiffness prefactor c_k (> 0).
+    /// EPSD stiffness prefactor c_k (> 0; EPSD2 does not read it).
     pub stiffness: f64,
 }
 
@@ -128,8 +148,8 @@ impl RollingKeys {
 
 /// What a rolling model needs of one contact, in lanes: the unit normal from `i` to `j`, the
 /// relative angular velocity `ω_i − ω_j` (rad/s), `R*` (m), the secant normal stiffness `F_el/ξ`
-/// (N/m), the elastic normal force `F_el` and the law's normal force (N), and the moment of inertia
-/// about the contact point `I_r` (kg m²).
+/// and the tangential stiffness (N/m), the elastic normal force `F_el` and the law's normal force
+/// (N), and the moment of inertia about the contact point `I_r` (kg m²).
 pub struct RollingInput<'a, T: Lane> {
     /// Unit normal from `i` towards `j`.
     pub normal: &'a V3<T>,
@@ -139,6 +159,8 @@ pub struct RollingInput<'a, T: Lane> {
     pub r_eff: T,
     /// Secant stiffness of the elastic normal force, `k_n = F_el/ξ` (N/m).
     pub stiffness: T,
+    /// The law's tangential stiffness `k_t` at this overlap (N/m).
+    pub tangential_stiffness: T,
     /// The elastic normal force `F_el = k_n ξ` (N).
     pub elastic_force: T,
     /// The law's normal force, damping included (N).
@@ -198,60 +220,115 @@ impl RollingKind for ConstantTorque {
 /// EPSD, Ai et al. type C (module docs).
 pub struct ElasticPlastic;
 
+impl ElasticPlastic {
+    /// `k_r = c_k k_n μ_r² R*²` (N m/rad; Ai et al. eq. 13) at normal stiffness `k_n` (N/m), `R*`
+    /// `r_eff` (m).
+    #[inline(always)]
+    fn stiffness<T: Lane>(p: &RollingParams, k_n: T, _k_t: T, r_eff: T) -> T {
+        let mu = T::splat(p.mu);
+        T::splat(p.stiffness) * k_n * mu * mu * r_eff * r_eff
+    }
+}
+
 impl RollingKind for ElasticPlastic {
     const SPRING: bool = true;
     const ACTIVE: bool = true;
     #[inline(always)]
     fn torque<T: Lane>(p: &RollingParams, c: &RollingInput<T>, spring: &mut V3<T>, dt: f64) -> V3<T> {
-        let zero = T::splat(0.0);
-        let w = rolling_part(c);
-        let mu = T::splat(p.mu);
-        let k_r = T::splat(p.stiffness) * c.stiffness * mu * mu * c.r_eff * c.r_eff;
-        // The spring kept in the tangent plane, then its increment (Ai eq. 13).
-        let kept = *spring - c.normal.scale(c.normal.dot(spring));
-        let trial = kept - w.scale(k_r * T::splat(dt));
-        // The cap M_m = μ_r R* |F_n| (Ai eq. 14); a zero cap (no normal force, or μ_r = 0) gives no
-        // spring.
-        let cap = mu * c.r_eff * c.normal_force.abs();
-        let len = trial.norm_squared().sqrt();
-        let full = len.gt(cap);
-        let capped = trial.scale(cap / len);
-        let m_k = V3::select(full, &capped, &trial);
-        let m_k = V3::select(cap.gt(zero), &m_k, &V3::zero());
-        // The dashpot (Ai eq. 15-18), off at full mobilisation (f = 0).
-        let c_r = T::splat(2.0 * p.damping) * (c.inertia * k_r).sqrt();
-        let m_d = V3::select(full, &V3::zero(), &w.scale(-c_r));
-        *spring = m_k;
-        m_k + m_d
+        let k_r = Self::stiffness(p, c.stiffness, c.tangential_stiffness, c.r_eff);
+        elastic_plastic(p, c, k_r, T::splat(2.0 * p.damping), spring, dt)
     }
 }
 
-/// The energy stored in an EPSD rolling spring (J): `|M_k|² / (2 k_r)`, `k_r = c_k k_n μ_r² R*²` at
-/// normal stiffness `k_n` (N/m) and `R*` `r_eff` (m); zero where `k_r` is (no contact, μ_r = 0).
-pub fn spring_energy(p: &RollingParams, k_n: f64, r_eff: f64, spring: &Vec3) -> f64 {
-    let k_r = p.stiffness * k_n * p.mu * p.mu * r_eff * r_eff;
+/// EPSD2, LIGGGHTS' variant after Iwashita & Oda (module docs).
+pub struct TangentialElasticPlastic;
+
+impl TangentialElasticPlastic {
+    /// `k_r = k_t R*²` (N m/rad; LIGGGHTS' `epsd2` page, Iwashita & Oda 1998) at tangential
+    /// stiffness `k_t` (N/m), `R*` `r_eff` (m).
+    #[inline(always)]
+    fn stiffness<T: Lane>(_p: &RollingParams, _k_n: T, k_t: T, r_eff: T) -> T {
+        k_t * r_eff * r_eff
+    }
+}
+
+impl RollingKind for TangentialElasticPlastic {
+    const SPRING: bool = true;
+    const ACTIVE: bool = true;
+    #[inline(always)]
+    fn torque<T: Lane>(p: &RollingParams, c: &RollingInput<T>, spring: &mut V3<T>, dt: f64) -> V3<T> {
+        let k_r = Self::stiffness(p, c.stiffness, c.tangential_stiffness, c.r_eff);
+        elastic_plastic(p, c, k_r, T::splat(0.0), spring, dt)
+    }
+}
+
+/// The spring and dashpot of EPSD (Ai et al. eq. 12-18) at rolling stiffness `k_r` (N m/rad) and
+/// twice the damping ratio `two_eta` (0: no dashpot): the torque on `i` (N m), the spring updated.
+#[inline(always)]
+fn elastic_plastic<T: Lane>(
+    p: &RollingParams,
+    c: &RollingInput<T>,
+    k_r: T,
+    two_eta: T,
+    spring: &mut V3<T>,
+    dt: f64,
+) -> V3<T> {
+    let zero = T::splat(0.0);
+    let w = rolling_part(c);
+    let mu = T::splat(p.mu);
+    // The spring kept in the tangent plane, then its increment (Ai eq. 13).
+    let kept = *spring - c.normal.scale(c.normal.dot(spring));
+    let trial = kept - w.scale(k_r * T::splat(dt));
+    // The cap M_m = μ_r R* |F_n| (Ai eq. 14); a zero cap (no normal force, or μ_r = 0) gives no
+    // spring.
+    let cap = mu * c.r_eff * c.normal_force.abs();
+    let len = trial.norm_squared().sqrt();
+    let full = len.gt(cap);
+    let capped = trial.scale(cap / len);
+    let m_k = V3::select(full, &capped, &trial);
+    let m_k = V3::select(cap.gt(zero), &m_k, &V3::zero());
+    // The dashpot (Ai eq. 15-18), off at full mobilisation (f = 0).
+    let c_r = two_eta * (c.inertia * k_r).sqrt();
+    let m_d = V3::select(full, &V3::zero(), &w.scale(-c_r));
+    *spring = m_k;
+    m_k + m_d
+}
+
+/// The energy stored in a rolling spring of `model` (J): `|M_k|² / (2 k_r)`, `k_r` the model's
+/// ([`RollingModel::spring_stiffness`]) at normal and tangential stiffnesses `k_n`, `k_t` (N/m) and
+/// `R*` `r_eff` (m); zero where `k_r` is (no contact, μ_r = 0, no spring).
+pub fn spring_energy(model: RollingModel, p: &RollingParams, (k_n, k_t): (f64, f64), r_eff: f64, spring: &Vec3) -> f64 {
+    let k_r = model.spring_stiffness(p, k_n, k_t, r_eff);
     if k_r > 0.0 { 0.5 * spring.norm_squared() / k_r } else { 0.0 }
 }
 
-/// The torque on `i` (N m) of one contact under model `R` at normal stiffness `stiffness` (N/m)
-/// and normal forces `forces` (elastic, total; N), with the spring `spring` (N m) updated:
-/// [`RollingKind::torque`] on one lane, for the wall contacts and the tests.
+/// The torque on `i` (N m) of one contact under model `R` at normal and tangential stiffnesses
+/// `stiffnesses` (k_n, k_t; N/m) and normal forces `forces` (elastic, total; N), with the spring
+/// `spring` (N m) updated: [`RollingKind::torque`] on one lane, for the wall contacts and the tests.
 #[allow(clippy::too_many_arguments)]
 pub fn torque<R: RollingKind>(
     p: &RollingParams,
     normal: &Vec3,
     omega: &Vec3,
     r_eff: f64,
-    stiffness: f64,
+    stiffnesses: (f64, f64),
     forces: (f64, f64),
     inertia: f64,
     spring: &mut Vec3,
     dt: f64,
 ) -> Vec3 {
     let n = V3::splat(normal);
-    let (elastic_force, normal_force) = forces;
-    let c =
-        RollingInput { normal: &n, omega: V3::splat(omega), r_eff, stiffness, elastic_force, normal_force, inertia };
+    let ((stiffness, tangential_stiffness), (elastic_force, normal_force)) = (stiffnesses, forces);
+    let c = RollingInput {
+        normal: &n,
+        omega: V3::splat(omega),
+        r_eff,
+        stiffness,
+        tangential_stiffness,
+        elastic_force,
+        normal_force,
+        inertia,
+    };
     let mut s = V3::splat(spring);
     let t = R::torque(p, &c, &mut s, dt);
     *spring = s.get(0);
@@ -272,11 +349,20 @@ mod tests {
         let omega = Vec3::new(3.0, -4.0, 7.0);
         let mut s = Vec3::zeros();
         // F_el = 2 N (the law's force, 3 N with its damping, is not read).
-        let t = torque::<ConstantTorque>(&P, &n, &omega, 5e-3, 1e5, (2.0, 3.0), 1e-7, &mut s, 1e-6);
+        let t = torque::<ConstantTorque>(&P, &n, &omega, 5e-3, (1e5, 0.0), (2.0, 3.0), 1e-7, &mut s, 1e-6);
         let expect = Vec3::new(3.0, -4.0, 0.0) / 5.0 * (-0.1 * 5e-3 * 2.0);
         assert!((t - expect).norm() < 1e-18, "{t:?} against {expect:?}");
-        let twist =
-            torque::<ConstantTorque>(&P, &n, &Vec3::new(0.0, 0.0, 9.0), 5e-3, 1e5, (2.0, 3.0), 1e-7, &mut s, 1e-6);
+        let twist = torque::<ConstantTorque>(
+            &P,
+            &n,
+            &Vec3::new(0.0, 0.0, 9.0),
+            5e-3,
+            (1e5, 0.0),
+            (2.0, 3.0),
+            1e-7,
+            &mut s,
+            1e-6,
+        );
         assert_eq!(twist, Vec3::zeros());
     }
 
@@ -292,7 +378,7 @@ mod tests {
         let k_r = 2.25 * k_n * 0.01 * r * r;
         let omega = Vec3::new(0.0, 1.0, 0.0);
         let mut s = Vec3::zeros();
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, (k_n, 0.0), forces, inertia, &mut s, dt);
         let spring = -k_r * dt;
         let dashpot = -2.0 * 0.3 * (inertia * k_r).sqrt();
         assert!((s.y - spring).abs() < 1e-20, "{s:?}");
@@ -300,14 +386,43 @@ mod tests {
         let cap = 0.1 * r * f_n;
         let mut steps = 0;
         while s.norm() < cap * (1.0 - 1e-12) {
-            torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
+            torque::<ElasticPlastic>(&P, &n, &omega, r, (k_n, 0.0), forces, inertia, &mut s, dt);
             steps += 1;
         }
         assert!((steps as f64 - cap / (k_r * dt)).abs() < 2.0, "{steps} steps to the cap");
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, forces, inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, (k_n, 0.0), forces, inertia, &mut s, dt);
         assert!((s.y + cap).abs() < 1e-15 * cap && (t.y + cap).abs() < 1e-15 * cap, "{s:?} {t:?}");
-        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, k_n, (0.0, 0.0), inertia, &mut s, dt);
+        let t = torque::<ElasticPlastic>(&P, &n, &omega, r, (k_n, 0.0), (0.0, 0.0), inertia, &mut s, dt);
         assert_eq!((t, s), (Vec3::zeros(), Vec3::zeros()));
+    }
+
+    /// EPSD2: the spring grows by −k_r ω_r Δt with k_r = k_t R*² (the law's tangential stiffness,
+    /// not the normal one, and not μ_r), with no dashpot whatever η_r says, up to the same cap
+    /// μ_r R* |F_n|; a law without a tangential spring (k_t = 0) gives no torque; the spring's
+    /// energy is |M_k|²/(2 k_r) at that k_r.
+    #[test]
+    fn epsd2_spring_follows_the_tangential_stiffness_without_dashpot() {
+        let n = Vec3::z();
+        let (r, k_n, k_t, f_n, inertia, dt) = (5e-3, 1e5, 7e4, 2.0, 1e-7, 1e-6);
+        let forces = (1.5, f_n);
+        let k_r = k_t * r * r;
+        let omega = Vec3::new(0.0, 1.0, 0.0);
+        let mut s = Vec3::zeros();
+        let t = torque::<TangentialElasticPlastic>(&P, &n, &omega, r, (k_n, k_t), forces, inertia, &mut s, dt);
+        assert!((s.y + k_r * dt).abs() < 1e-20 && t == s, "spring {s:?}, torque {t:?}: no dashpot");
+        assert_eq!(RollingModel::Epsd2.spring_stiffness(&P, k_n, k_t, r), k_r);
+        let u = spring_energy(RollingModel::Epsd2, &P, (k_n, k_t), r, &s);
+        assert!((u - 0.5 * (k_r * dt).powi(2) / k_r).abs() < 1e-30, "{u}");
+        let cap = 0.1 * r * f_n;
+        let mut steps = 0;
+        while s.norm() < cap * (1.0 - 1e-12) {
+            torque::<TangentialElasticPlastic>(&P, &n, &omega, r, (k_n, k_t), forces, inertia, &mut s, dt);
+            steps += 1;
+        }
+        assert!((steps as f64 - cap / (k_r * dt)).abs() < 2.0, "{steps} steps to the cap");
+        let mut s = Vec3::zeros();
+        let t = torque::<TangentialElasticPlastic>(&P, &n, &omega, r, (k_n, 0.0), forces, inertia, &mut s, dt);
+        assert_eq!((t, s), (Vec3::zeros(), Vec3::zeros()), "no tangential spring, no rolling spring");
     }
 
     /// The keys: ranges named, the wall's μ_r defaults to the grains'.

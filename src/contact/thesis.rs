@@ -82,6 +82,12 @@ impl ContactLaw for ThesisContact {
         T::splat(self.e.0) * (r_eff * overlap).sqrt()
     }
 
+    /// The constant `k_t` of eq. 4.17.
+    #[inline(always)]
+    fn tangential_stiffness_lanes<T: Lane>(&self, _r_eff: T, _overlap: T) -> T {
+        T::splat(self.tangential.stiffness)
+    }
+
     #[inline]
     fn reads_contact_point_velocity(&self) -> bool {
         self.tangential.reference == SpringReference::ContactPoint

@@ -22,6 +22,9 @@ impl ContactLaw for Toy {
     fn normal_stiffness_lanes<T: Lane>(&self, _r_eff: T, _overlap: T) -> T {
         T::splat(self.stiffness)
     }
+    fn tangential_stiffness_lanes<T: Lane>(&self, _r_eff: T, _overlap: T) -> T {
+        T::splat(0.0)
+    }
 }
 
 /// `F = k ξ`, `U = ½ k ξ²`; no spring.

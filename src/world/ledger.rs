@@ -45,7 +45,7 @@ use super::{GrainView, World};
 use crate::Error;
 use crate::Vec3;
 use crate::contact::lanes::{LaneHistory, V3};
-use crate::contact::rolling::{ConstantTorque, ElasticPlastic, RollingKind, RollingModel};
+use crate::contact::rolling::{ConstantTorque, ElasticPlastic, RollingKind, RollingModel, TangentialElasticPlastic};
 use crate::contact::{ContactLaw, StoredEnergy, TangentialHistory, tangential};
 use std::collections::HashMap;
 
@@ -338,6 +338,7 @@ impl EnergyLedger {
             RollingModel::None => (0.0, 0.0),
             RollingModel::Cdt => self.book_rolling::<L, ConstantTorque>(world),
             RollingModel::Epsd => self.book_rolling::<L, ElasticPlastic>(world),
+            RollingModel::Epsd2 => self.book_rolling::<L, TangentialElasticPlastic>(world),
         };
         pairs.rolling = roll_pairs;
         walls.rolling = roll_walls;
@@ -376,9 +377,9 @@ impl EnergyLedger {
             let mut spring = V3::splat(&self.pair_rolling[s]);
             let m =
                 kernel::pair_rolling::<f64, L, R>(&world.law, &rolling.pair, &a, &b, g, fn_, &mut spring, dt).get(0);
-            let k_n = world.law.normal_stiffness_lanes(g.r_eff, g.overlap);
-            let u =
-                crate::contact::rolling::spring_energy(&rolling.pair, k_n, g.r_eff, &spring_after(&nl.pair_rolling, s));
+            let k = stiffnesses(&world.law, g.r_eff, g.overlap);
+            let after = spring_after(&nl.pair_rolling, s);
+            let u = crate::contact::rolling::spring_energy(rolling.model, &rolling.pair, k, g.r_eff, &after);
             pairs += -m.dot(&(p.omega[i] - p.omega[j])) * dt - (u - self.pair_rolling_energy[s]);
             self.pair_rolling_energy[s] = u;
         }
@@ -394,14 +395,20 @@ impl EnergyLedger {
             let f = world.wall_law.force(&g, &mut h, dt);
             let mut spring = self.wall_rolling[s];
             let m = kernel::wall_rolling::<L, R>(&world.wall_law, &rolling.wall, view, &g, f.normal, &mut spring, dt);
-            let k_n = world.wall_law.normal_stiffness_lanes(g.r_eff, g.overlap);
-            let u =
-                crate::contact::rolling::spring_energy(&rolling.wall, k_n, g.r_eff, &spring_after(&nl.wall_rolling, s));
+            let k = stiffnesses(&world.wall_law, g.r_eff, g.overlap);
+            let after = spring_after(&nl.wall_rolling, s);
+            let u = crate::contact::rolling::spring_energy(rolling.model, &rolling.wall, k, g.r_eff, &after);
             walls += -m.dot(&p.omega[i]) * dt - (u - self.wall_rolling_energy[s]);
             self.wall_rolling_energy[s] = u;
         }
         (pairs, walls)
     }
+}
+
+/// A law's normal and tangential stiffnesses (N/m) at `R*` `r_eff` (m) and overlap `overlap` (m):
+/// what a rolling spring's stiffness reads.
+fn stiffnesses<L: ContactLaw>(law: &L, r_eff: f64, overlap: f64) -> (f64, f64) {
+    (law.normal_stiffness_lanes(r_eff, overlap), law.tangential_stiffness_lanes(r_eff, overlap))
 }
 
 /// The energy of every EPSD rolling spring of `world` (pair slots, wall slots; J): zero without
@@ -420,8 +427,14 @@ fn rolling_energies<L: ContactLaw>(world: &World<L>) -> (Vec<f64>, Vec<f64>) {
             if !c.touching {
                 return 0.0;
             }
-            let k_n = world.law.normal_stiffness_lanes(c.geometry.r_eff, c.geometry.overlap);
-            crate::contact::rolling::spring_energy(&world.rolling.pair, k_n, c.geometry.r_eff, &nl.pair_rolling[s])
+            let (r_eff, k) = (c.geometry.r_eff, stiffnesses(&world.law, c.geometry.r_eff, c.geometry.overlap));
+            crate::contact::rolling::spring_energy(
+                world.rolling.model,
+                &world.rolling.pair,
+                k,
+                r_eff,
+                &nl.pair_rolling[s],
+            )
         })
         .collect();
     let walls = nl
@@ -430,8 +443,14 @@ fn rolling_energies<L: ContactLaw>(world: &World<L>) -> (Vec<f64>, Vec<f64>) {
         .enumerate()
         .map(|(s, pr)| match wall_at(world, pr) {
             Some((g, _)) => {
-                let k_n = world.wall_law.normal_stiffness_lanes(g.r_eff, g.overlap);
-                crate::contact::rolling::spring_energy(&world.rolling.wall, k_n, g.r_eff, &nl.wall_rolling[s])
+                let k = stiffnesses(&world.wall_law, g.r_eff, g.overlap);
+                crate::contact::rolling::spring_energy(
+                    world.rolling.model,
+                    &world.rolling.wall,
+                    k,
+                    g.r_eff,
+                    &nl.wall_rolling[s],
+                )
             }
             None => 0.0,
         })

@@ -6,7 +6,9 @@
 use super::kernel::*;
 use super::passes::*;
 use super::*;
-use crate::contact::rolling::{ConstantTorque, ElasticPlastic, NoRolling, Rolling, RollingKind, RollingModel};
+use crate::contact::rolling::{
+    ConstantTorque, ElasticPlastic, NoRolling, Rolling, RollingKind, RollingModel, TangentialElasticPlastic,
+};
 
 /// Pair slots sorted at a time by the contact sweep into those that touch and those that do not
 /// ([`Ctx::grains`]): a multiple of four, small enough for the two index buffers to stay in the
@@ -131,6 +133,7 @@ pub(super) fn slab<L: ContactLaw>(c: &Ctx<L>, a: usize, b: usize, keep: bool, s:
         RollingModel::None => slab_of::<L, NoRolling>(c, a, b, keep, s),
         RollingModel::Cdt => slab_of::<L, ConstantTorque>(c, a, b, keep, s),
         RollingModel::Epsd => slab_of::<L, ElasticPlastic>(c, a, b, keep, s),
+        RollingModel::Epsd2 => slab_of::<L, TangentialElasticPlastic>(c, a, b, keep, s),
     }
 }
 

@@ -25,8 +25,8 @@ pub struct InclineCase {
     pub friction: f64,
     /// Sphere radius (m).
     pub radius: f64,
-    /// Rolling resistance: the model (LIGGGHTS `rolling_friction cdt` or `epsd`), μ_r and the
-    /// EPSD damping ratio η_r (`coefficientRollingViscousDamping`); `None`: none.
+    /// Rolling resistance: the model (LIGGGHTS `rolling_friction cdt`, `epsd` or `epsd2`), μ_r and
+    /// the EPSD damping ratio η_r (not read by EPSD2) (`coefficientRollingViscousDamping`); `None`: none.
     pub rolling: Option<(RollingModel, f64, f64)>,
     /// Time step (s).
     pub dt: f64,
@@ -39,7 +39,7 @@ impl InclineCase {
     /// [`crate::validate::INCLINE_EPSD_TOLERANCE`] with EPSD rolling resistance.
     pub fn tolerance(&self) -> f64 {
         match self.rolling {
-            Some((RollingModel::Epsd, _, _)) => crate::validate::INCLINE_EPSD_TOLERANCE,
+            Some((RollingModel::Epsd | RollingModel::Epsd2, _, _)) => crate::validate::INCLINE_EPSD_TOLERANCE,
             _ => crate::validate::INCLINE_TOLERANCE,
         }
     }
@@ -47,7 +47,7 @@ impl InclineCase {
 
 /// The incline cases: rolling (θ = 20°, μ = 0.6) and sliding (θ = 30°, μ = 0.1), and with rolling
 /// resistance μ_r = 0.1: rolling at 20° under CDT and under EPSD (η_r = 0.3), and held at rest by
-/// EPSD at 4° (tan 4° = 0.07 < μ_r); dt = 1e-6 s, 0.1 s.
+/// EPSD at 4° (tan 4° = 0.07 < μ_r), and the same two under EPSD2; dt = 1e-6 s, 0.1 s.
 pub fn incline_cases() -> Vec<InclineCase> {
     let base = InclineCase {
         name: "incline_rolling".into(),
@@ -75,6 +75,17 @@ pub fn incline_cases() -> Vec<InclineCase> {
             name: "incline_resting_epsd".into(),
             theta_deg: 4.0,
             rolling: Some((RollingModel::Epsd, 0.1, 0.3)),
+            ..base.clone()
+        },
+        InclineCase {
+            name: "incline_rolling_epsd2".into(),
+            rolling: Some((RollingModel::Epsd2, 0.1, 0.0)),
+            ..base.clone()
+        },
+        InclineCase {
+            name: "incline_resting_epsd2".into(),
+            theta_deg: 4.0,
+            rolling: Some((RollingModel::Epsd2, 0.1, 0.0)),
             ..base
         },
     ]
@@ -123,6 +134,7 @@ pub fn incline_input(c: &InclineCase) -> String {
                     );
                     "epsd"
                 }
+                RollingModel::Epsd2 => "epsd2",
                 _ => "cdt",
             };
             format!(" rolling_friction {name}")

@@ -31,7 +31,8 @@ pub const STICK_SLIP_TOLERANCE: f64 = 5e-4;
 /// leaves the trajectories 1.3e-3 apart, with the law's whole normal force |F_n| (as its `epsd` text
 /// says, and Ai et al.) 1.5e-5 (rolling at 20°) and 3.9e-4 (at rest at 4°, where the sphere rocks on
 /// its rolling spring and the phase drifts). The rest is not explained; 1e-3 holds the measured
-/// difference and shows a change of either code.
+/// difference and shows a change of either code. EPSD2 (`epsd2`, the same spring with k_r = k_t R*²
+/// and no dashpot) is held to it too: measured 5.7e-7 rolling, 6.7e-5 at rest.
 pub const INCLINE_EPSD_TOLERANCE: f64 = 1e-3;
 
 /// Relative tolerance of the incline comparison (positions relative to the distance travelled,

@@ -41,7 +41,8 @@ fn duration_from_gaps_interpolates_crossings() {
 /// (measured ≤ 2e-14 relative); tolerance 1e-6. The rolling case also meets the analytic
 /// x = (5/7) g sin θ t²/2 (tests/analytic.rs checks that law on its own). With rolling resistance
 /// μ_r = 0.1: CDT rolling at 20° agrees to rounding too (2.7e-14, tolerance 1e-6); EPSD (η_r = 0.3)
-/// rolling at 20° and resting at 4° within 1.5e-5 and 3.9e-4 (`INCLINE_EPSD_TOLERANCE`, 1e-3).
+/// rolling at 20° and resting at 4° within 1.5e-5 and 3.9e-4 (`INCLINE_EPSD_TOLERANCE`, 1e-3);
+/// EPSD2 (LIGGGHTS `epsd2`: k_r = k_t R*², no dashpot) within 5.7e-7 and 6.7e-5, same tolerance.
 #[test]
 fn incline_matches_liggghts_mesh() {
     let text = std::fs::read_to_string("reference-data/liggghts/incline.csv").unwrap();
