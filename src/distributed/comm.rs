@@ -8,7 +8,8 @@
 
 use std::sync::mpsc::{Receiver, Sender, channel};
 
-/// The collectives a rank needs: gather to all, all to all, and a message to one rank.
+/// The collectives a rank needs: gather to all, all to all, a message to one rank, and the
+/// exchange with its neighbours.
 pub trait Comm {
     /// This rank, `0..size`.
     fn rank(&self) -> usize;
@@ -24,6 +25,16 @@ pub trait Comm {
     fn send(&self, to: usize, bytes: Vec<u8>);
     /// The next message from rank `from`, waiting for it.
     fn recv(&self, from: usize) -> Vec<u8>;
+    /// The exchange with some ranks only (the halo's neighbours): each `(q, bytes)` of `out` to
+    /// rank `q`, none waiting for its receiver, then the next message from each rank of `from`, in
+    /// that order. Every rank named in `from` must name this one in its `out`, and the reverse;
+    /// no other rank takes part.
+    fn exchange(&self, out: Vec<(usize, Vec<u8>)>, from: &[usize]) -> Vec<Vec<u8>> {
+        for (q, b) in out {
+            self.send(q, b);
+        }
+        from.iter().map(|&q| self.recv(q)).collect()
+    }
 }
 
 /// Serialise a message (bincode).

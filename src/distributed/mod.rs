@@ -24,9 +24,9 @@
 //!    evaluated here from exact copies, and summed in the single process's order (its slabs), so
 //!    each owned grain ends the step with the single process's bits; a pair across two ranks is
 //!    evaluated on both, with the same result;
-//! 4. the owners send their boundary grains' motion (what the next first half reads) to the
-//!    ranks that hold them as ghosts, and every rank says whether its step failed: a failure anywhere stops every rank with the
-//!    failing rank's error.
+//! 4. every rank says whether its step failed (a small gather: a failure anywhere stops every rank
+//!    with the failing rank's error), then the owners send their boundary grains' motion (what
+//!    the next first half reads) to the ranks that hold them as ghosts, neighbour to neighbour.
 //!
 //! The pieces that depend on the decomposition (which rank holds what, the ghost layers, the
 //! balance) change no bit of the result: `tests` runs the same scene on 1-4 ranks against one
@@ -38,8 +38,9 @@
 //!
 //! Limits today: spheres (no clumps); the reinsertion of fallen grains (not their removal); the
 //! grains given whole to every rank at the start, and the whole world held by each for the run's
-//! bookkeeping; each step's ghost exchange an all-to-all (neighbour messages are to come); slabs
-//! along z only, so at most one rank per cell layer.
+//! bookkeeping; slabs along z only, so at most one rank per cell layer. Each step's ghosts go
+//! between neighbours only; a rebuild's migration is an all-to-all (a recut may move a grain to
+//! any rank).
 
 pub mod comm;
 mod motion;
@@ -206,14 +207,12 @@ struct Migrants {
     walls: Vec<WallRecord>,
 }
 
-/// The step's ghost message: whether the sender's step failed, and the motion of the grains the
-/// receiver holds as its ghosts (none for a rank that holds none): the arrays the integrator's
-/// first half reads ([`write_motion`]), all that a ghost's next step needs of its owner.
+/// The step's ghost message, from a rank to a neighbour that holds some of its grains as ghosts:
+/// their motion, the arrays the integrator's first half reads ([`write_motion`]), all that a
+/// ghost's next step needs of its owner.
 #[derive(Serialize, Deserialize)]
 struct Ghosts {
-    /// The first rank whose step failed, and its error.
-    failed: Option<(usize, String)>,
-    motion: Option<Vec<f64>>,
+    motion: Vec<f64>,
     /// Their ids and indices in the order, right after a rebuild.
     gidx: Option<(Vec<u32>, Vec<u64>)>,
 }
@@ -615,41 +614,39 @@ impl<C: Comm> Part<C> {
         w.neighbours.set_slabs(slabs);
     }
 
-    /// The step's ghost exchange: the owned grains' state to the ranks that hold them as ghosts,
-    /// theirs into this rank's ghosts (with their indices in the order when `indices`, right
-    /// after a rebuild), and every rank's failure, if any: then every rank returns the lowest
-    /// failing rank's error.
+    /// The step's ghost exchange: first every rank's failure, if any (a small gather: then every
+    /// rank returns the lowest failing rank's error), then the owned grains' state to the ranks
+    /// that hold them as ghosts and theirs into this rank's ghosts (with their indices in the
+    /// order when `indices`, right after a rebuild), between neighbours only ([`Comm::exchange`]:
+    /// the ranks of the layers just below and above), so that a step's messages do not grow with
+    /// the number of ranks.
     fn exchange(&mut self, p: &mut Particles, failed: Option<(usize, String)>, indices: bool) -> Result<(), Error> {
         let size = self.comm.size();
         let gear = self.gear;
-        let mut out: Vec<Ghosts> =
-            (0..size).map(|_| Ghosts { failed: failed.clone(), motion: None, gidx: None }).collect();
-        if failed.is_none() {
-            for (q, idx) in &self.sends {
-                out[*q].motion = Some(write_motion(p, idx, gear));
-                if indices {
-                    out[*q].gidx =
-                        Some((idx.iter().map(|&i| p.id[i]).collect(), idx.iter().map(|&i| self.gidx[i]).collect()));
-                }
-            }
-        }
-        let bytes: Vec<Vec<u8>> = out.iter().map(encode).collect();
-        let me = self.comm.rank();
-        self.cost.halo_bytes +=
-            bytes.iter().enumerate().filter(|(q, _)| *q != me).map(|(_, b)| b.len() as u64).sum::<u64>();
-        let got: Vec<Ghosts> = self.comm.alltoall(bytes).iter().map(|b| decode(b)).collect();
-        if let Some((rank, what)) = got.iter().filter_map(|g| g.failed.clone()).min_by_key(|f| f.0) {
+        if let Some((rank, what)) = gather_all(&self.comm, &failed).into_iter().flatten().min_by_key(|f| f.0) {
             return Err(Error::Distributed { rank, size, what });
         }
-        for (q, range) in &self.recvs {
-            let motion = got[*q].motion.as_ref().filter(|m| m.len() == range.len() * motion_len(p, gear));
+        let out: Vec<(usize, Vec<u8>)> = self
+            .sends
+            .iter()
+            .map(|(q, idx)| {
+                let gidx = indices
+                    .then(|| (idx.iter().map(|&i| p.id[i]).collect(), idx.iter().map(|&i| self.gidx[i]).collect()));
+                (*q, encode(&Ghosts { motion: write_motion(p, idx, gear), gidx }))
+            })
+            .collect();
+        self.cost.halo_bytes += out.iter().map(|(_, b)| b.len() as u64).sum::<u64>();
+        let from: Vec<usize> = self.recvs.iter().map(|r| r.0).collect();
+        let got: Vec<Ghosts> = self.comm.exchange(out, &from).iter().map(|b| decode(b)).collect();
+        for ((q, range), got) in self.recvs.iter().zip(&got) {
+            let motion = Some(&got.motion).filter(|m| m.len() == range.len() * motion_len(p, gear));
             let motion = motion.ok_or_else(|| Error::Distributed {
                 rank: *q,
                 size,
                 what: format!("sent no motion for the {} ghosts of rank {}", range.len(), self.comm.rank()),
             })?;
             if indices {
-                let (ids, gidx) = got[*q].gidx.as_ref().expect("indices sent after a rebuild");
+                let (ids, gidx) = got.gidx.as_ref().expect("indices sent after a rebuild");
                 if ids[..] != p.id[range.clone()] {
                     return Err(Error::Distributed {
                         rank: *q,

@@ -3,11 +3,14 @@
 //! Build with `cargo build --release --features mpi` (Debian: `libopenmpi-dev openmpi-bin
 //! libclang-dev`) and start with `mpirun -n 4 sablier …`. The collectives are MPI's
 //! (`MPI_Allgatherv`, `MPI_Alltoallv`), each preceded by the exchange of the byte counts; the
-//! pipeline's message is a standard send, small enough to leave at once.
+//! pipeline's message is a standard send, small enough to leave at once; the halo's exchange with
+//! the neighbours posts its sends as immediate ones (`MPI_Isend`) before it receives, so that two
+//! ranks sending each other a large message do not wait for each other.
 
 use super::Comm;
 use mpi::Count;
 use mpi::datatype::{Partition, PartitionMut};
+use mpi::request::WaitGuard;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 
@@ -97,5 +100,16 @@ impl Comm for Mpi {
 
     fn recv(&self, from: usize) -> Vec<u8> {
         self.world.process_at_rank(from as i32).receive_vec::<u8>().0
+    }
+
+    fn exchange(&self, out: Vec<(usize, Vec<u8>)>, from: &[usize]) -> Vec<Vec<u8>> {
+        mpi::request::scope(|scope| {
+            // The guards wait for their sends when they drop, at the end of the scope.
+            let _sent: Vec<WaitGuard<'_, [u8], _>> = out
+                .iter()
+                .map(|(q, b)| WaitGuard::from(self.world.process_at_rank(*q as i32).immediate_send(scope, &b[..])))
+                .collect();
+            from.iter().map(|&q| self.world.process_at_rank(q as i32).receive_vec::<u8>().0).collect()
+        })
     }
 }

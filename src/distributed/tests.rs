@@ -111,6 +111,71 @@ fn a_failure_on_one_rank_stops_every_rank() {
     }
 }
 
+/// A [`Comm`] that notes the ranks each [`Comm::exchange`] names, over [`Threads`].
+struct Noting {
+    inner: Threads,
+    /// Every (to or from) rank of the exchanges so far.
+    partners: std::cell::RefCell<std::collections::BTreeSet<usize>>,
+    exchanges: std::cell::Cell<u64>,
+}
+
+impl Comm for Noting {
+    fn rank(&self) -> usize {
+        self.inner.rank()
+    }
+    fn size(&self) -> usize {
+        self.inner.size()
+    }
+    fn allgather(&self, bytes: Vec<u8>) -> Vec<Vec<u8>> {
+        self.inner.allgather(bytes)
+    }
+    fn alltoall(&self, bytes: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        self.inner.alltoall(bytes)
+    }
+    fn send(&self, to: usize, bytes: Vec<u8>) {
+        self.inner.send(to, bytes)
+    }
+    fn recv(&self, from: usize) -> Vec<u8> {
+        self.inner.recv(from)
+    }
+    fn exchange(&self, out: Vec<(usize, Vec<u8>)>, from: &[usize]) -> Vec<Vec<u8>> {
+        self.exchanges.set(self.exchanges.get() + 1);
+        self.partners.borrow_mut().extend(out.iter().map(|o| o.0).chain(from.iter().copied()));
+        self.inner.exchange(out, from)
+    }
+}
+
+/// The step's ghosts go between neighbours only: on 4 ranks with the layers cut by grain count
+/// (every rank has layers, so the neighbours of rank r are r ± 1), no rank's exchange names a
+/// rank two or more away over 600 steps and their rebuilds, each step (and each rebuild, for the
+/// ghosts' indices) has one exchange, and
+/// the run keeps the single process's bits (the halo's messages are the ghosts' only source).
+/// Fails if the halo went back to all ranks, or if a ghost range were filled from another rank
+/// than its owner.
+#[test]
+fn the_halo_goes_between_neighbours_only() {
+    let steps = 600;
+    let (want, _, _) = single(crate::testing::falling_column(8, 24, Integrator::VelocityVerlet, 3), steps);
+    let got = Threads::run(4, 1, |inner| {
+        let comm = Noting { inner, partners: Default::default(), exchanges: Default::default() };
+        let world = crate::testing::falling_column(8, 24, Integrator::VelocityVerlet, 3);
+        let mut rank = Rank::with_balance(world, comm, Balance::Grains).expect("a rank");
+        let (start, rebuilds) = (rank.part.comm.exchanges.get(), rank.part.cost.rebuilds);
+        rank.run_steps(steps).expect("the column runs on ranks");
+        let c = &rank.part.comm;
+        let (exchanges, rebuilds) = (c.exchanges.get() - start, rank.part.cost.rebuilds - rebuilds);
+        (c.partners.borrow().clone(), (exchanges, rebuilds), rank.gather_grains(), rank.balance().1)
+    });
+    for (r, (partners, (exchanges, rebuilds), _, owned)) in got.iter().enumerate() {
+        assert!(*owned > 0 && *rebuilds >= 3, "rank {r}: grains, and rebuilds that move them");
+        assert_eq!(*exchanges, steps + rebuilds, "rank {r}: one exchange a step and one a rebuild");
+        let far: Vec<&usize> = partners.iter().filter(|&&q| q.abs_diff(r) != 1).collect();
+        assert!(far.is_empty(), "rank {r} exchanged with {far:?} (partners {partners:?})");
+        assert!(!partners.is_empty(), "rank {r} exchanged with nobody");
+    }
+    assert!(bits(&got[0].2) == bits(&want), "{}", first_difference(&got[0].2, &want));
+}
+
 /// The single process's world after `steps` more steps of `world`.
 fn stepped(world: &World<ThesisContact>, steps: u64) -> World<ThesisContact> {
     let mut w = world.clone();
