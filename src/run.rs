@@ -272,6 +272,14 @@ impl<L: SceneLaw> Run<L> {
     /// the reinsertion, the end and the outputs due at this step (nothing at a quiet step). A
     /// distributed run ([`crate::distributed::RankRun`]) does it on the world its ranks gather.
     pub(crate) fn book(&mut self) -> Result<Due, Error> {
+        self.book_observed(None)
+    }
+
+    /// [`Run::book`], the outflow count's grains given as `crossed` (id, mass in kg, in the
+    /// order: [`OutflowCounter::crossings`] of every rank) instead of read from the world: what a
+    /// distributed run does at a step whose bookkeeping reads only the grains ([`Reads::Grains`]),
+    /// so that it gathers the few grains that crossed instead of all of them.
+    pub(crate) fn book_observed(&mut self, crossed: Option<Vec<(u32, f64)>>) -> Result<Due, Error> {
         let mut due = Due::default();
         let s = self.world.step_count;
         let t = self.world.time;
@@ -301,7 +309,11 @@ impl<L: SceneLaw> Run<L> {
             let open = self.open_step.expect("open step is set when discharging");
             let since = s - open;
             if hits(self.every.observe) || since.is_multiple_of(self.every.reinsert) {
-                self.outflow.as_mut().expect("counter").observe(&self.world.particles, t);
+                let counter = self.outflow.as_mut().expect("counter");
+                match &crossed {
+                    Some(c) => counter.record(c, t),
+                    None => counter.observe(&self.world.particles, t),
+                }
             }
             if since > 0 && since.is_multiple_of(self.every.reinsert) {
                 self.reinsert();

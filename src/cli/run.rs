@@ -41,8 +41,13 @@ pub(crate) struct Flags {
 trait Driven<L: SceneLaw> {
     /// Steps and their bookkeeping ([`Run::steps`]).
     fn steps(&mut self, max: u64) -> Result<Due, Error>;
-    /// The run as the single process holds it.
+    /// The run as the single process holds it, as of its last bookkeeping that read the world.
     fn run(&self) -> &Run<L>;
+    /// The run with the world as it is now (on ranks a collective that gathers it), for a
+    /// checkpoint at any step.
+    fn gathered(&mut self) -> &Run<L> {
+        self.run()
+    }
     /// The OR of every rank's `flags` (one process: its own).
     fn any(&self, flags: u8) -> u8;
     /// The ranks' tables, `ranks.csv` and `balance.csv` (a collective; none on one process).
@@ -75,6 +80,9 @@ impl<L: SceneLaw, C: Comm> Driven<L> for RankRun<L, C> {
     }
     fn tables(&self) -> Option<(String, String)> {
         Some(RankRun::tables(self))
+    }
+    fn gathered(&mut self) -> &Run<L> {
+        RankRun::gathered(self)
     }
 }
 
@@ -365,6 +373,9 @@ fn drive<L: SceneLaw, D: Driven<L>>(
             }
             if stop & INTERRUPTED != 0 {
                 bar.abandon();
+                // Between two bookkeeping steps that gathered it, a distributed run's world is
+                // that of the last one: the checkpoint takes the world as it is now.
+                let run = d.gathered();
                 if let Some(w) = &mut writer {
                     w.tables(run)?;
                     checkpoint::write(&dir.join("checkpoint.bin"), run)?;

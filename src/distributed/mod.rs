@@ -364,6 +364,14 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
         out
     }
 
+    /// The grains below `counter`'s plane not counted yet, of every rank, in the single process's
+    /// order, on every rank (a collective): what [`OutflowCounter::observe`](crate::measure::discharge::OutflowCounter::observe)
+    /// would count on the gathered grains, for the price of the few that crossed.
+    pub fn gather_crossings(&self, counter: &crate::measure::discharge::OutflowCounter) -> Vec<(u32, f64)> {
+        let mine = counter.crossings(&self.world.particles, self.part.owned.clone());
+        gather_all(&self.part.comm, &mine).concat()
+    }
+
     /// Every pair slot of the single process's list, in its order, on every rank (a collective):
     /// the two grain ids and the tangential history.
     pub fn gather_pairs(&self) -> Vec<(u32, u32, TangentialHistory)> {

@@ -8,10 +8,11 @@
 //! any number of ranks is the single process's run, outputs included, bit for bit.
 //!
 //! The cost of this first version: each rank holds the whole world besides its share; the steps
-//! whose bookkeeping reads the grains gather them (the outflow count, every 1e-4 s), those that
-//! read more gather the world (the energy rows, the reinsertions, the outputs: [`Run::book_reads`]).
-//! It is right, not yet fast at scale: the outflow count and the energy rows can reduce what each
-//! rank holds instead of gathering it.
+//! whose bookkeeping reads only the grains (the outflow count, every 1e-4 s) gather the grains that
+//! crossed the counting plane since the last count, each rank its own in the single process's
+//! order ([`Rank::gather_crossings`]); those that read more gather the world (the energy rows, the
+//! reinsertions, the outputs: [`Run::book_reads`]). The energy rows could reduce what each rank
+//! holds instead of gathering it.
 
 use super::{Comm, Rank};
 use crate::Error;
@@ -21,7 +22,7 @@ use crate::scene::SceneLaw;
 /// A run of a scene on ranks.
 pub struct RankRun<L: SceneLaw, C: Comm> {
     /// The run's bookkeeping on this rank, with the world gathered at the last bookkeeping step
-    /// (what its outputs and its checkpoint write).
+    /// that read it (what its outputs and its checkpoint write; [`RankRun::gathered`] between two).
     pub run: Run<L>,
     rank: Rank<L, C>,
 }
@@ -55,19 +56,31 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         }
         self.rank.run_steps(self.run.quiet_steps().min(max.max(1)))?;
         let w = &self.rank.world;
-        match self.run.book_reads(w.step_count) {
-            Reads::World => self.run.world = self.rank.gather_world(),
-            Reads::Grains => self.run.world.particles = self.rank.gather_grains(),
-            Reads::Nothing => {}
-        }
+        let crossed = match self.run.book_reads(w.step_count) {
+            Reads::World => {
+                self.run.world = self.rank.gather_world();
+                None
+            }
+            Reads::Grains => Some(self.rank.gather_crossings(self.run.outflow.as_ref().expect("counting"))),
+            Reads::Nothing => None,
+        };
         let w = &self.rank.world;
         (self.run.world.step_count, self.run.world.time) = (w.step_count, w.time);
         let before = (self.run.reinserted, self.run.open_step);
-        let due = self.run.book()?;
+        let due = self.run.book_observed(crossed)?;
         if (self.run.reinserted, self.run.open_step) != before {
             self.rank.redistribute(self.run.world.clone())?;
         }
         Ok(due)
+    }
+
+    /// The run with the world its ranks hold now (a collective: every rank calls it), for a
+    /// checkpoint between two bookkeeping steps that gathered the world (an interruption): between
+    /// those, [`RankRun::run`]'s world is the one of the last such step.
+    pub fn gathered(&mut self) -> &Run<L> {
+        let w = self.rank.gather_world();
+        self.run.world = w;
+        &self.run
     }
 
     /// The tables of the ranks (a collective): `ranks.csv`, each rank's time split (s), bytes sent

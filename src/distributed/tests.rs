@@ -283,3 +283,44 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
         assert!(outflow(end) == outflow(&single), "{size} ranks: the outflow counts differ");
     }
 }
+
+/// A run on ranks checkpointed in its discharge at a step whose bookkeeping did not gather the
+/// world (an outflow count, every 50 steps here: [`RankRun::run`]'s world is then that of the
+/// last step that gathered it), through [`RankRun::gathered`] as an interruption does, and resumed on one
+/// process, ends as the single process's run, bit for bit: grains, list and history, outflow
+/// counts, energy rows. Fails if the checkpoint took the world of the last gathering step (its
+/// step count is the current one, its grains older), or if the outflow count on ranks
+/// ([`Rank::gather_crossings`]) counted other grains, or in another order, than the single process.
+#[test]
+fn a_run_on_ranks_checkpointed_between_bookkeeping_steps_resumes_with_the_same_bits() {
+    use crate::run::{Phase, Reads};
+    let scene = crate::testing::small_hopper_scene();
+    let dt = 2e-6;
+    let fresh = || Run::<ThesisContact>::new(scene.clone(), dt).expect("the small hopper");
+    let mut single = fresh();
+    while !single.finished() {
+        single.steps(u64::MAX).expect("the hopper runs");
+    }
+    let bytes = Threads::run(2, 1, |comm| {
+        let mut run = RankRun::new(fresh(), comm).expect("a run on ranks");
+        loop {
+            run.steps(137).expect("the hopper runs on ranks");
+            let (r, s) = (&run.run, run.run.world.step_count);
+            assert!(!r.finished(), "the discharge ended before a step that gathered no world");
+            let counted = r.outflow.as_ref().map_or(0, |o| o.total());
+            if r.phase == Phase::Discharging && counted > 10 && !matches!(r.book_reads(s), Reads::World) {
+                break;
+            }
+        }
+        crate::io::checkpoint::to_bytes(run.gathered())
+    });
+    let mut resumed = crate::io::checkpoint::from_bytes::<ThesisContact>(&bytes[0], "memory").expect("it reads back");
+    while !resumed.finished() {
+        resumed.steps(u64::MAX).expect("the resumed hopper runs");
+    }
+    same_world(&resumed.world, &single.world).unwrap_or_else(|e| panic!("resumed: {e}"));
+    let energy = |r: &Run<ThesisContact>| bincode::serialize(&r.energy).expect("rows serialise");
+    let outflow = |r: &Run<ThesisContact>| bincode::serialize(&r.outflow).expect("the counter serialises");
+    assert!(energy(&resumed) == energy(&single), "the energy rows differ");
+    assert!(outflow(&resumed) == outflow(&single), "the outflow counts differ");
+}

@@ -53,18 +53,32 @@ impl OutflowCounter {
 
     /// Count the grains below the plane at time `time` (s) that were not counted yet.
     pub fn observe(&mut self, p: &Particles, time: f64) {
+        let crossed = self.crossings(p, 0..p.len());
+        self.record(&crossed, time);
+    }
+
+    /// The grains of `p` in `range` below the plane and not counted yet, in their order: id and
+    /// mass (kg). What [`OutflowCounter::observe`] counts; the ranks of a distributed run each
+    /// list their own and the run records them all, in the single process's order.
+    pub fn crossings(&self, p: &Particles, range: std::ops::Range<usize>) -> Vec<(u32, f64)> {
+        range
+            .filter(|&i| p.position[i].z < self.plane && !self.counted[p.id[i] as usize])
+            .map(|i| (p.id[i], p.mass[i]))
+            .collect()
+    }
+
+    /// Count the grains `crossed` (id, mass in kg; [`OutflowCounter::crossings`]) at time `time`
+    /// (s), in their order.
+    pub fn record(&mut self, crossed: &[(u32, f64)], time: f64) {
         let slot = ((time - self.t_open) / self.bin).floor().max(0.0) as usize;
-        for i in 0..p.len() {
-            let id = p.id[i] as usize;
-            if p.position[i].z < self.plane && !self.counted[id] {
-                self.counted[id] = true;
-                if self.grains.len() <= slot {
-                    self.grains.resize(slot + 1, 0);
-                    self.mass.resize(slot + 1, 0.0);
-                }
-                self.grains[slot] += 1;
-                self.mass[slot] += p.mass[i];
+        for &(id, mass) in crossed {
+            self.counted[id as usize] = true;
+            if self.grains.len() <= slot {
+                self.grains.resize(slot + 1, 0);
+                self.mass.resize(slot + 1, 0.0);
             }
+            self.grains[slot] += 1;
+            self.mass[slot] += mass;
         }
     }
 
