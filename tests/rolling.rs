@@ -108,17 +108,20 @@ fn on_an_incline_a_sphere_rests_below_the_critical_angle_and_rolls_above() {
         let a = tan.atan();
         Vec3::new(G * a.sin(), 0.0, -G * a.cos())
     };
-    // Settle level, then tilt gravity: the sphere starts at rest in contact.
-    let mut w = resting_sphere(RollingModel::Epsd, mu_r, Vec3::new(0.0, 0.0, -G));
-    w.gravity = gravity(0.5 * mu_r);
-    let x0 = w.particles.position[0];
-    w.run_steps(25_000).unwrap();
-    let x1 = w.particles.position[0];
-    w.run_steps(25_000).unwrap();
-    let (give, creep) = ((x1 - x0).norm(), (w.particles.position[0] - x1).norm());
+    // Settle level, then tilt gravity to tan α = 0.5 μ_r: the sphere starts at rest in contact.
+    // Its give over the first 0.25 s, its creep over the next, and the overlap at the end.
+    let tilted = |model: RollingModel| {
+        let mut w = resting_sphere(model, mu_r, Vec3::new(0.0, 0.0, -G));
+        w.gravity = gravity(0.5 * mu_r);
+        let x0 = w.particles.position[0];
+        w.run_steps(25_000).unwrap();
+        let x1 = w.particles.position[0];
+        w.run_steps(25_000).unwrap();
+        ((x1 - x0).norm(), (w.particles.position[0] - x1).norm(), R - w.particles.position[0].z)
+    };
+    let (give, creep, delta) = tilted(RollingModel::Epsd);
     let a = (0.5 * mu_r).atan();
     let mass = 4.0 / 3.0 * std::f64::consts::PI * R.powi(3) * DENSITY;
-    let delta = R - w.particles.position[0].z;
     let k_n = mass * G * a.cos() / delta;
     let k_r = 2.25 * k_n * mu_r * mu_r * R * R;
     let rolling_give = R * mass * G * R * a.sin() / k_r;
@@ -129,14 +132,8 @@ fn on_an_incline_a_sphere_rests_below_the_critical_angle_and_rolls_above() {
     // spring holding the same force m g sin α: the static give is 2 m g sin α / k_t.
     {
         use sablier::contact::ContactLaw;
-        let mut w = resting_sphere(RollingModel::Epsd2, mu_r, Vec3::new(0.0, 0.0, -G));
-        w.gravity = gravity(0.5 * mu_r);
-        let x0 = w.particles.position[0];
-        w.run_steps(25_000).unwrap();
-        let x1 = w.particles.position[0];
-        w.run_steps(25_000).unwrap();
-        let (give, creep) = ((x1 - x0).norm(), (w.particles.position[0] - x1).norm());
-        let k_t = law().tangential_stiffness_lanes(R, R - w.particles.position[0].z);
+        let (give, creep, delta) = tilted(RollingModel::Epsd2);
+        let k_t = law().tangential_stiffness_lanes(R, delta);
         let statics = 2.0 * mass * G * a.sin() / k_t;
         println!("EPSD2, tan α = 0.5 μ_r: gave {give:.3e} m (static springs {statics:.3e} m), then {creep:.1e} m");
         assert!(creep < 1e-9, "EPSD2: the sphere crept {creep} m below the critical angle");

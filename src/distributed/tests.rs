@@ -246,6 +246,20 @@ fn a_world_that_has_run_continues_on_any_number_of_ranks() {
     }
 }
 
+/// The small hopper of the tests at 2e-6 s, fresh.
+fn small_hopper() -> Run<ThesisContact> {
+    Run::<ThesisContact>::new(crate::testing::small_hopper_scene(), 2e-6).expect("the small hopper")
+}
+
+/// [`small_hopper`] run to its end on one process: the reference of the runs on ranks.
+fn small_hopper_to_the_end() -> Run<ThesisContact> {
+    let mut single = small_hopper();
+    while !single.finished() {
+        single.steps(u64::MAX).expect("the hopper runs");
+    }
+    single
+}
+
 /// A scene run on ranks is the single process's run, bookkeeping included: the small hopper of the
 /// tests (150 grains filled, settled 3 ms, discharged 150 ms with a reinsertion every 5 ms) on 2
 /// and 3 ranks ends with the single process's grains, list and history, outflow counts, energy
@@ -254,13 +268,8 @@ fn a_world_that_has_run_continues_on_any_number_of_ranks() {
 /// the ranks gathered wrong.
 #[test]
 fn a_scene_runs_on_ranks_as_on_one_process() {
-    let scene = crate::testing::small_hopper_scene();
-    let dt = 2e-6;
-    let fresh = || Run::<ThesisContact>::new(scene.clone(), dt).expect("the small hopper");
-    let mut single = fresh();
-    while !single.finished() {
-        single.steps(u64::MAX).expect("the hopper runs");
-    }
+    let fresh = small_hopper;
+    let single = small_hopper_to_the_end();
     assert!(single.reinserted > 10, "{} grains reinserted: the test would not test the reinsertion", single.reinserted);
     let energy = |r: &Run<ThesisContact>| bincode::serialize(&r.energy).expect("rows serialise");
     let outflow = |r: &Run<ThesisContact>| bincode::serialize(&r.outflow).expect("the counter serialises");
@@ -294,13 +303,8 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
 #[test]
 fn a_run_on_ranks_checkpointed_between_bookkeeping_steps_resumes_with_the_same_bits() {
     use crate::run::{Phase, Reads};
-    let scene = crate::testing::small_hopper_scene();
-    let dt = 2e-6;
-    let fresh = || Run::<ThesisContact>::new(scene.clone(), dt).expect("the small hopper");
-    let mut single = fresh();
-    while !single.finished() {
-        single.steps(u64::MAX).expect("the hopper runs");
-    }
+    let fresh = small_hopper;
+    let single = small_hopper_to_the_end();
     let bytes = Threads::run(2, 1, |comm| {
         let mut run = RankRun::new(fresh(), comm).expect("a run on ranks");
         loop {

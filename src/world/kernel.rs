@@ -95,7 +95,11 @@ pub(super) fn pair_rolling<T: Lane, L: ContactLaw, R: RollingKind>(
         omega: a.w - b.w,
         r_eff: g.r_eff,
         stiffness: k_n,
-        tangential_stiffness: law.tangential_stiffness_lanes(g.r_eff, g.overlap),
+        tangential_stiffness: if R::SPRING {
+            law.tangential_stiffness_lanes(g.r_eff, g.overlap)
+        } else {
+            T::splat(0.0)
+        },
         elastic_force: k_n * g.overlap,
         normal_force: fn_,
         inertia: if R::SPRING { contact_inertia(a, b) } else { T::splat(0.0) },
@@ -122,7 +126,7 @@ pub(super) fn wall_rolling<L: ContactLaw, R: RollingKind>(
         &g.normal,
         &a.w,
         g.r_eff,
-        (k_n, law.tangential_stiffness_lanes(g.r_eff, g.overlap)),
+        (k_n, if R::SPRING { law.tangential_stiffness_lanes(g.r_eff, g.overlap) } else { 0.0 }),
         (k_n * g.overlap, fn_),
         inertia,
         spring,
