@@ -281,6 +281,26 @@ enum BenchKind {
         #[arg(long, default_value_t = 3)]
         rounds: usize,
     },
+    /// Throughput of LIGGGHTS and sablier on the hopper of the LIGGGHTS cross-validation, on one
+    /// process and on `--processes` MPI processes each (`mpirun -n P liggghts`; sablier's ranks need
+    /// this binary built with `--features mpi`), one thread a process, the same grains and steps.
+    LiggghtsHopper {
+        /// MPI processes of the second measurement (the first is one process).
+        #[arg(long, default_value_t = 2)]
+        processes: usize,
+        /// Simulated time of the settling from the fill (s), the orifice closed.
+        #[arg(long, default_value_t = 0.05)]
+        time: f64,
+        /// Orifice diameter of the case over R: 8, 12 or 16 (3,000, 3,000 or 6,000 grains).
+        #[arg(long, default_value_t = 8.0)]
+        d_over_r: f64,
+        /// Rounds, each the two codes on one process then on `--processes`, in turn.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+        /// (internal) Run sablier's side as one of the MPI processes, and print its time.
+        #[arg(long, hide = true)]
+        rank_side: bool,
+    },
 }
 
 fn main() {
@@ -309,6 +329,9 @@ fn main() {
             BenchKind::Accuracy { store } => cli::bench::bench_accuracy(store),
             BenchKind::AccuracyHopper { discharge } => cli::bench::bench_accuracy_hopper(discharge),
             BenchKind::Liggghts { grains, steps, rounds } => cli::bench::bench_liggghts(grains, steps, rounds),
+            BenchKind::LiggghtsHopper { processes, time, d_over_r, rounds, rank_side } => {
+                cli::bench::bench_liggghts_hopper(processes, time, d_over_r, rounds, rank_side)
+            }
             BenchKind::Skip { grains, steps } => cli::bench::bench_skip(grains, steps),
         },
         Command::Analyze { run, factors: true, span } => cli::analyze_factors(&run, span),

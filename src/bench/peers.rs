@@ -145,3 +145,116 @@ pub fn lammps_throughput(grains: usize, steps: u64, workdir: &std::path::Path) -
         })?;
     Ok((grains as f64 * steps as f64 / loop_time, version))
 }
+
+/// The hopper of the LIGGGHTS cross-validation (`crate::validate::hopper`, Θ = 60°, the LIGGGHTS
+/// law, velocity Verlet, our random fill of 3,000 grains) with orifice `d_over_r` R (8, 12 or 16),
+/// for the throughput comparison on several processes: its case.
+pub fn throughput_hopper(d_over_r: f64) -> Result<crate::validate::hopper::HopperCase, Error> {
+    crate::validate::hopper::hopper_cases()
+        .into_iter()
+        .find(|c| c.d_over_r == d_over_r)
+        .ok_or_else(|| Error::invalid("--d-over-r", d_over_r, "8, 12 or 16 (the hopper cases of the LIGGGHTS harness)"))
+}
+
+/// The steps of `time` (s) of a hopper case's settling at its time step, and that step (s): what
+/// both codes run in the throughput comparison.
+pub fn throughput_steps(inputs: &crate::validate::hopper::HopperInputs, time: f64) -> Result<u64, Error> {
+    if !(time.is_finite() && time > 0.0 && time <= 1.0) {
+        return Err(Error::invalid("--time", time, "a simulated time in (0, 1] s"));
+    }
+    Ok((time / inputs.dt).round().max(1.0) as u64)
+}
+
+/// LIGGGHTS' loop time (s) for `steps` steps of the case's settling (the orifice closed, no dump:
+/// [`crate::validate::hopper::hopper_throughput_input`]) on `processes` MPI processes
+/// (`mpirun -n P liggghts` when P > 1), run in `workdir` (created); and its version line.
+pub fn liggghts_hopper_loop(
+    c: &crate::validate::hopper::HopperCase,
+    inputs: &crate::validate::hopper::HopperInputs,
+    steps: u64,
+    processes: usize,
+    workdir: &std::path::Path,
+) -> Result<(f64, String), Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    std::fs::create_dir_all(workdir).map_err(io)?;
+    std::fs::write(workdir.join("data.case"), &inputs.data).map_err(io)?;
+    std::fs::write(workdir.join("cone.stl"), &inputs.stl).map_err(io)?;
+    let deck = crate::validate::hopper::hopper_throughput_input(c, &inputs.scene, inputs.dt, steps);
+    std::fs::write(workdir.join("in.case"), deck).map_err(io)?;
+    let (text, version) = crate::validate::liggghts::invoke_liggghts_on(processes, workdir)?;
+    let fail = |what: &str| Error::Io {
+        path: workdir.join("log.liggghts").display().to_string(),
+        source: std::io::Error::other(format!(
+            "{what}; LIGGGHTS said: {}",
+            text.lines().rev().take(5).collect::<Vec<_>>().join(" | ")
+        )),
+    };
+    let line = text.lines().find(|l| l.starts_with("Loop time of")).ok_or_else(|| fail("no loop time"))?;
+    // "Loop time of X on P procs for N steps with M atoms": the processes and steps must be ours.
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (t, p, n) = (words.get(3), words.get(5), words.get(8));
+    match (
+        t.and_then(|t| t.parse::<f64>().ok()),
+        p.and_then(|p| p.parse::<usize>().ok()),
+        n.and_then(|n| n.parse::<u64>().ok()),
+    ) {
+        (Some(t), Some(p), Some(n)) if p == processes && n == steps && t.is_finite() && t > 0.0 => Ok((t, version)),
+        _ => Err(fail(&format!("a loop line that is not {steps} steps on {processes} procs: `{line}`"))),
+    }
+}
+
+/// Our wall time (s) for the same `steps` steps from the same grains on the ranks of `comm` (one of
+/// them; a collective), one thread each, from the start of the steps to the end of the gathering of
+/// the grains (so on rank 0 at least the slowest rank's time); a hash of those grains' bits; this
+/// rank's time split and the grains it owns at the end.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))] // the MPI build's bench, and the tests
+pub fn sablier_hopper_loop<C: sablier::distributed::Comm>(
+    inputs: &crate::validate::hopper::HopperInputs,
+    steps: u64,
+    comm: C,
+) -> Result<(f64, u64, sablier::distributed::Cost, usize), Error> {
+    let world = sablier::run::Run::<LiggghtsHertzHistory>::new(inputs.scene.clone(), inputs.dt)?.world;
+    let mut rank = sablier::distributed::Rank::new(world, comm)?;
+    let start = Instant::now();
+    rank.run_steps(steps)?;
+    let grains = rank.gather_grains();
+    Ok((start.elapsed().as_secs_f64(), grains_hash(&grains), rank.cost(), rank.owned_range().len()))
+}
+
+/// The same on one process, one thread, without ranks.
+pub fn sablier_hopper_single(inputs: &crate::validate::hopper::HopperInputs, steps: u64) -> Result<(f64, u64), Error> {
+    let mut world = sablier::run::Run::<LiggghtsHertzHistory>::new(inputs.scene.clone(), inputs.dt)?.world;
+    pool(1)?.install(|| -> Result<(f64, u64), Error> {
+        let start = Instant::now();
+        world.run_steps(steps)?;
+        Ok((start.elapsed().as_secs_f64(), grains_hash(&world.particles)))
+    })
+}
+
+/// A hash of every bit of the grains (their bincode form), to compare runs of this binary.
+pub fn grains_hash(p: &sablier::Particles) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bincode::serialize(p).expect("grains serialise").hash(&mut h);
+    h.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The throughput hopper on 2 thread ranks ends in the single process's bits after 40 steps, so
+    /// the bench times the same work on both; and the time asked is checked.
+    #[test]
+    fn the_throughput_hopper_on_ranks_is_the_single_process_run() {
+        let c = throughput_hopper(8.0).unwrap();
+        let inputs = crate::validate::hopper::hopper_inputs(&c).unwrap();
+        let steps = 40;
+        let (_, single) = sablier_hopper_single(&inputs, steps).unwrap();
+        let ranks = sablier::distributed::Threads::run(2, 1, |comm| sablier_hopper_loop(&inputs, steps, comm).unwrap());
+        assert!(ranks.iter().all(|&(_, h, _, _)| h == single), "the ranks' grains differ from the single process's");
+        assert!(throughput_steps(&inputs, 0.0).is_err() && throughput_steps(&inputs, f64::NAN).is_err());
+        assert_eq!(throughput_steps(&inputs, 10.0 * inputs.dt).unwrap(), 10);
+        assert!(throughput_hopper(10.0).is_err());
+    }
+}

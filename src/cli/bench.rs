@@ -434,3 +434,188 @@ pub(crate) fn bench_liggghts(grains: usize, steps: u64, rounds: usize) -> Result
     println!("ratio sablier/LIGGGHTS over the rounds: {lo:.2}-{hi:.2}, median {:.2}", median(r_lig));
     Ok(0)
 }
+
+/// `sablier bench liggghts-hopper`: LIGGGHTS and sablier on the same hopper ([`crate::bench::throughput_hopper`]),
+/// `time` s of its settling from the same grains, on one process then on `processes` MPI processes,
+/// one thread each, `rounds` times in turn; the ratio of the throughputs at each count. With
+/// `rank_side`, this process is one of sablier's ranks under `mpirun` (started by the bench itself).
+pub(crate) fn bench_liggghts_hopper(
+    processes: usize,
+    time: f64,
+    d_over_r: f64,
+    rounds: usize,
+    rank_side: bool,
+) -> Result<i32, Error> {
+    let c = crate::bench::throughput_hopper(d_over_r)?;
+    let inputs = crate::validate::hopper::hopper_inputs(&c)?;
+    let steps = crate::bench::throughput_steps(&inputs, time)?;
+    if rank_side {
+        return rank_side_loop(&inputs, steps);
+    }
+    if rounds == 0 {
+        return Err(Error::invalid("--rounds", 0, "an integer >= 1"));
+    }
+    if processes < 2 {
+        return Err(Error::invalid("--processes", processes, "at least 2 (the first measurement is one process)"));
+    }
+    if !cfg!(feature = "mpi") {
+        return Err(Error::invalid(
+            "--processes",
+            processes,
+            "a sablier built with MPI for sablier's ranks: apt-get install -y libopenmpi-dev openmpi-bin libclang-dev; \
+             cargo build --release --features mpi",
+        ));
+    }
+    let exe = std::env::current_exe().map_err(|e| Error::Io { path: "current executable".into(), source: e })?;
+    let grains = inputs.initial.len();
+    let work = grains as f64 * steps as f64;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    };
+    println!(
+        "bench liggghts-hopper: {} ({grains} grains, Θ = 60°, D = {d_over_r}R, hertz tangential history, Verlet), \
+         {steps} steps of {:.4e} s ({time} s of settling from the fill), one thread a process; {}",
+        c.name,
+        inputs.dt,
+        machine()
+    );
+    println!(
+        "| round | processes | LIGGGHTS loop (s) | LIGGGHTS grain-steps/s | sablier loop (s) | sablier grain-steps/s | sablier/LIGGGHTS | sablier bits |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut times: Vec<[f64; 4]> = Vec::new(); // LIGGGHTS 1, sablier 1, LIGGGHTS P, sablier P
+    let mut version = String::new();
+    let mut all_same = true;
+    let mut splits = Vec::new();
+    for round in 1..=rounds {
+        let mut t = [0.0; 4];
+        let mut reference = 0;
+        for (k, p) in [1, processes].into_iter().enumerate() {
+            let work_dir = Path::new("validation/scratch/bench-hopper").join(format!("p{p}"));
+            let (lig, v) = crate::bench::liggghts_hopper_loop(&c, &inputs, steps, p, &work_dir)?;
+            version = v;
+            let (ours, hash) = if p == 1 {
+                let (s, h) = crate::bench::sablier_hopper_single(&inputs, steps)?;
+                reference = h;
+                (s, h)
+            } else {
+                rank_side_child(&exe, p, time, d_over_r, round, &mut splits)?
+            };
+            let same = hash == reference;
+            all_same &= same;
+            t[2 * k] = lig;
+            t[2 * k + 1] = ours;
+            println!(
+                "| {round} | {p} | {lig:.3} | {:.3e} | {ours:.3} | {:.3e} | {:.2} | {} |",
+                work / lig,
+                work / ours,
+                lig / ours,
+                if p == 1 {
+                    "reference"
+                } else if same {
+                    "the same as one process"
+                } else {
+                    "DIFFERENT"
+                }
+            );
+        }
+        times.push(t);
+    }
+    let col = |k: usize| times.iter().map(|t| t[k]).collect::<Vec<f64>>();
+    let ratio = |a: usize, b: usize| times.iter().map(|t| t[a] / t[b]).collect::<Vec<f64>>();
+    println!("{version}");
+    println!("sablier's ranks (s; `sablier ranks`' split):");
+    for l in &splits {
+        println!("  {l}");
+    }
+    println!(
+        "medians over {rounds} rounds: sablier/LIGGGHTS {:.2} on 1 process, **{:.2} on {processes}**; speed-up from 1 to \
+         {processes} processes: LIGGGHTS {:.2}, sablier {:.2} (loop times {:.3}/{:.3} s and {:.3}/{:.3} s)",
+        median(ratio(0, 1)),
+        median(ratio(2, 3)),
+        median(ratio(0, 2)),
+        median(ratio(1, 3)),
+        median(col(0)),
+        median(col(2)),
+        median(col(1)),
+        median(col(3)),
+    );
+    Ok(if all_same { 0 } else { 1 })
+}
+
+/// The line a rank-side child prints on rank 0: its wall time (s) and its grains' hash.
+const RANK_SIDE: &str = "rank-side loop";
+
+/// sablier's side on `processes` MPI processes: this binary under `mpirun`, its time and hash.
+/// Its ranks' time split lines (`sablier ranks`' form, with the round) go to `splits`.
+fn rank_side_child(
+    exe: &Path,
+    processes: usize,
+    time: f64,
+    d_over_r: f64,
+    round: usize,
+    splits: &mut Vec<String>,
+) -> Result<(f64, u64), Error> {
+    let out = std::process::Command::new("mpirun")
+        .args(["--oversubscribe", "-n", &processes.to_string()])
+        .arg(exe)
+        .args([
+            "bench",
+            "liggghts-hopper",
+            "--rank-side",
+            "--time",
+            &time.to_string(),
+            "--d-over-r",
+            &d_over_r.to_string(),
+        ])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .map_err(|e| Error::Io {
+            path: "mpirun".into(),
+            source: std::io::Error::new(e.kind(), format!("{e} (apt-get install -y openmpi-bin)")),
+        })?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut lines: Vec<String> =
+        text.lines().filter(|l| l.starts_with("rank ")).map(|l| format!("round {round}, {l}")).collect();
+    lines.sort();
+    splits.extend(lines);
+    let parsed = text.lines().find_map(|l| {
+        let rest = l.strip_prefix(RANK_SIDE)?;
+        let mut w = rest.split_whitespace();
+        Some((w.next()?.parse::<f64>().ok()?, w.next()?.parse::<u64>().ok()?))
+    });
+    parsed.ok_or_else(|| Error::Io {
+        path: "mpirun".into(),
+        source: std::io::Error::other(format!(
+            "sablier's ranks printed no `{RANK_SIDE}` line (exit {:?}): {} {}",
+            out.status.code(),
+            text.lines().rev().take(3).collect::<Vec<_>>().join(" | "),
+            String::from_utf8_lossy(&out.stderr).lines().rev().take(3).collect::<Vec<_>>().join(" | ")
+        )),
+    })
+}
+
+/// One of sablier's ranks under `mpirun`: the steps, then (rank 0) its time to the end of the
+/// gathering and the hash.
+fn rank_side_loop(inputs: &crate::validate::hopper::HopperInputs, steps: u64) -> Result<i32, Error> {
+    #[cfg(feature = "mpi")]
+    if let Some(mpi) = sablier::distributed::mpi::Mpi::start().filter(|m| sablier::distributed::Comm::size(m) > 1) {
+        use sablier::distributed::Comm;
+        let me = mpi.rank();
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build_global()
+            .map_err(|e| Error::invalid("threads", 1, &format!("a thread count the system accepts ({e})")))?;
+        let (wall, hash, cost, owned) = crate::bench::sablier_hopper_loop(inputs, steps, mpi)?;
+        println!("{}", super::ranks::cost_line(me, owned, &cost, wall));
+        if me == 0 {
+            println!("{RANK_SIDE} {wall:.6} {hash}");
+        }
+        return Ok(0);
+    }
+    let _ = (inputs, steps);
+    Err(Error::invalid("--rank-side", true, "a process of several under `mpirun`, in a build with `--features mpi`"))
+}

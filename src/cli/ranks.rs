@@ -102,7 +102,7 @@ pub fn ranks(o: &Options) -> Result<i32, Error> {
 }
 
 /// One rank's line: grains owned, time split (s), bytes sent per step and per rebuild.
-fn cost_line(rank: usize, owned: usize, c: &Cost, wall: f64) -> String {
+pub(crate) fn cost_line(rank: usize, owned: usize, c: &Cost, wall: f64) -> String {
     format!(
         "rank {rank:>3}: {owned:>8} grains owned at the end, wall {wall:.3} s = compute {:.3} + wait {:.3} + halo {:.3} \
          + rebuild {:.3} (+ start); {} rebuilds; sent {:.0} B/step (halo), {:.0} B/rebuild (migration); mean imbalance \

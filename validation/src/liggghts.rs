@@ -303,21 +303,44 @@ pub fn duration_from_gaps(gaps: &[f64], dt: f64) -> f64 {
 /// LIGGGHTS or LAMMPS (their command lines agree); its standard output. `install` says how to get
 /// the program when it is missing.
 pub(crate) fn invoke_peer(program: &str, log: &str, install: &str, workdir: &Path) -> Result<String, Error> {
-    let out = std::process::Command::new(program)
-        .args(["-in", "in.case", "-echo", "none", "-log", log])
-        .current_dir(workdir)
-        .output()
-        .map_err(|e| Error::Io {
-            path: program.into(),
-            source: std::io::Error::new(e.kind(), format!("{e} ({install})")),
-        })?;
+    invoke_peer_on(1, program, log, install, workdir)
+}
+
+/// [`invoke_peer`] on `processes` MPI processes: `mpirun --oversubscribe -n P program …` when P > 1
+/// (Open MPI's `mpirun`, allowed to run as root as in this project's containers).
+pub(crate) fn invoke_peer_on(
+    processes: usize,
+    program: &str,
+    log: &str,
+    install: &str,
+    workdir: &Path,
+) -> Result<String, Error> {
+    let args = ["-in", "in.case", "-echo", "none", "-log", log];
+    let mut cmd = if processes > 1 {
+        let mut m = std::process::Command::new("mpirun");
+        m.args(["--oversubscribe", "-n", &processes.to_string(), program]);
+        m.env("OMPI_ALLOW_RUN_AS_ROOT", "1").env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        m
+    } else {
+        std::process::Command::new(program)
+    };
+    let out = cmd.args(args).current_dir(workdir).output().map_err(|e| Error::Io {
+        path: if processes > 1 { "mpirun".into() } else { program.into() },
+        source: std::io::Error::new(e.kind(), format!("{e} ({install})")),
+    })?;
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 /// Run `liggghts -in in.case` in `workdir` (the inputs already written); its standard output and
 /// the version line it printed.
 pub(crate) fn invoke_liggghts(workdir: &Path) -> Result<(String, String), Error> {
-    let text = invoke_peer("liggghts", "log.liggghts", "install LIGGGHTS 3.8: apt-get install -y liggghts", workdir)?;
+    invoke_liggghts_on(1, workdir)
+}
+
+/// [`invoke_liggghts`] on `processes` MPI processes ([`invoke_peer_on`]).
+pub(crate) fn invoke_liggghts_on(processes: usize, workdir: &Path) -> Result<(String, String), Error> {
+    let install = "install LIGGGHTS 3.8: apt-get install -y liggghts (and for P > 1 processes openmpi-bin)";
+    let text = invoke_peer_on(processes, "liggghts", "log.liggghts", install, workdir)?;
     let version =
         text.lines().find(|l| l.contains("LIGGGHTS")).unwrap_or("LIGGGHTS (version not printed)").trim().to_string();
     Ok((text, version))

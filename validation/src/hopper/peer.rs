@@ -91,10 +91,35 @@ pub fn hopper_data(name: &str, p: &Particles, density: f64, lo: Vec3, hi: Vec3) 
     s
 }
 
-/// The LIGGGHTS deck of a hopper case (reads `data.case` and `cone.stl`).
+/// The LIGGGHTS deck of a hopper case (reads `data.case` and `cone.stl`): [`hopper_setup`], the
+/// settling with a dump every [`FRAME`], the opening, and the discharge with its dumps.
 pub fn hopper_input(c: &HopperCase, scene: &Scene, dt: f64) -> String {
-    let k = scene.container();
     let every = steps(FRAME, dt);
+    let mut x = hopper_setup(c, scene, dt);
+    let _ = writeln!(
+        x,
+        "dump settle all custom {every} settle_*.txt id radius x y z vx vy vz omegax omegay omegaz \
+         f_force_wcone[1] f_force_wcone[2] f_force_wcone[3] f_force_wplate[1] f_force_wplate[2] f_force_wplate[3]"
+    );
+    let _ = writeln!(x, "run {}", steps(c.settle, dt));
+    x += "undump settle\nunfix wplate\n";
+    let _ = writeln!(x, "dump flow all custom {every} discharge_*.txt id radius x y z vx vy vz omegax omegay omegaz");
+    let _ = writeln!(x, "run {}", steps(c.discharge, dt));
+    x
+}
+
+/// The throughput deck of a hopper case: [`hopper_setup`] and `steps` steps of the settling with
+/// the orifice closed, no dump (what `sablier bench liggghts-hopper` times).
+pub fn hopper_throughput_input(c: &HopperCase, scene: &Scene, dt: f64, steps: u64) -> String {
+    let mut x = hopper_setup(c, scene, dt);
+    let _ = writeln!(x, "run {steps}");
+    x
+}
+
+/// The part of a hopper case's deck before its runs: the grains, the law, the walls (cone mesh,
+/// guard cylinder, plate), gravity, the integrator and the thermo output every 2000 steps.
+fn hopper_setup(c: &HopperCase, scene: &Scene, dt: f64) -> String {
+    let k = scene.container();
     let mut x = super::super::liggghts::deck_preamble(&c.name, "hopper");
     x += "read_data data.case\n";
     let _ = writeln!(x, "neighbor {:e} bin\nneigh_modify delay 0", scene.skin());
@@ -121,15 +146,6 @@ pub fn hopper_input(c: &HopperCase, scene: &Scene, dt: f64) -> String {
     let _ = writeln!(x, "fix gravi all gravity {:e} vector 0 0 -1", scene.gravity);
     x += "fix integr all nve/sphere\n";
     x += "thermo_style custom step atoms ke\nthermo_modify lost ignore norm no\nthermo 2000\n";
-    let _ = writeln!(
-        x,
-        "dump settle all custom {every} settle_*.txt id radius x y z vx vy vz omegax omegay omegaz \
-         f_force_wcone[1] f_force_wcone[2] f_force_wcone[3] f_force_wplate[1] f_force_wplate[2] f_force_wplate[3]"
-    );
-    let _ = writeln!(x, "run {}", steps(c.settle, dt));
-    x += "undump settle\nunfix wplate\n";
-    let _ = writeln!(x, "dump flow all custom {every} discharge_*.txt id radius x y z vx vy vz omegax omegay omegaz");
-    let _ = writeln!(x, "run {}", steps(c.discharge, dt));
     x
 }
 
@@ -166,11 +182,24 @@ pub(crate) fn loop_time(log: &str) -> f64 {
         .sum()
 }
 
-/// Run a case in LIGGGHTS in `workdir` (created); the record and the LIGGGHTS version line. With
-/// `reuse`, a finished LIGGGHTS run of the very same deck and data already in `workdir` is read
-/// again instead of re-run (to re-analyse after a change of the analysis).
-pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Result<(HopperRecord, String), Error> {
-    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+/// What both codes start a hopper case from: its scene, time step (s) and initial grains (our
+/// random fill), and the LIGGGHTS data file of those grains (in a box from 4R below the counting
+/// plane to 20R above the highest grain) and the STL of the cone.
+pub struct HopperInputs {
+    /// The case's scene ([`scene`]).
+    pub scene: Scene,
+    /// The time step (s): [`case_dt`].
+    pub dt: f64,
+    /// The grains at the start.
+    pub initial: Particles,
+    /// The LIGGGHTS data file `data.case`.
+    pub data: String,
+    /// The cone mesh `cone.stl`, [`MESH_SEGMENTS`] azimuthal segments.
+    pub stl: String,
+}
+
+/// The inputs of a case ([`HopperInputs`]).
+pub fn hopper_inputs(c: &HopperCase) -> Result<HopperInputs, Error> {
     let scene = scene(c)?;
     let dt = case_dt(&scene)?;
     let k = scene.container();
@@ -181,6 +210,16 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
     let lo = Vec3::new(-half, -half, k.z_orifice - scene.reinsert_below() - 4.0 * r);
     let hi = Vec3::new(half, half, top);
     let data = hopper_data(&c.name, &initial, scene.grains.density, lo, hi);
+    let stl = revolution_stl("cone", &cone_rings(&k), MESH_SEGMENTS);
+    Ok(HopperInputs { scene, dt, initial, data, stl })
+}
+
+/// Run a case in LIGGGHTS in `workdir` (created); the record and the LIGGGHTS version line. With
+/// `reuse`, a finished LIGGGHTS run of the very same deck and data already in `workdir` is read
+/// again instead of re-run (to re-analyse after a change of the analysis).
+pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Result<(HopperRecord, String), Error> {
+    let io = |e: std::io::Error| Error::Io { path: workdir.display().to_string(), source: e };
+    let HopperInputs { scene, dt, initial, data, stl } = hopper_inputs(c)?;
     let deck = hopper_input(c, &scene, dt);
     let same = |f: &str, text: &str| std::fs::read_to_string(workdir.join(f)).is_ok_and(|t| t == text);
     let log = std::fs::read_to_string(workdir.join("log.liggghts")).unwrap_or_default();
@@ -198,7 +237,7 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
         }
         std::fs::create_dir_all(workdir).map_err(io)?;
         std::fs::write(workdir.join("data.case"), &data).map_err(io)?;
-        std::fs::write(workdir.join("cone.stl"), revolution_stl("cone", &cone_rings(&k), MESH_SEGMENTS)).map_err(io)?;
+        std::fs::write(workdir.join("cone.stl"), &stl).map_err(io)?;
         std::fs::write(workdir.join("in.case"), &deck).map_err(io)?;
         crate::validate::liggghts::invoke_liggghts(workdir)?
     };
@@ -240,6 +279,23 @@ pub fn run_liggghts_hopper(c: &HopperCase, workdir: &Path, reuse: bool) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The decks written today are the decks stored beside the LIGGGHTS reference data (which
+    /// those data came from), byte for byte after their first line (a comment naming the module
+    /// that wrote it, which has moved since); the throughput deck is the same set-up with one run.
+    #[test]
+    fn the_decks_are_the_stored_ones() {
+        let body = |deck: &str| deck.split_once('\n').map(|(_, rest)| rest.to_string()).unwrap_or_default();
+        for c in hopper_cases() {
+            let scene = scene(&c).unwrap();
+            let dt = case_dt(&scene).unwrap();
+            let stored = std::fs::read_to_string(format!("reference-data/liggghts/hopper/{}.in", c.name)).unwrap();
+            assert_eq!(body(&hopper_input(&c, &scene, dt)), body(&stored), "{}", c.name);
+            let bench = body(&hopper_throughput_input(&c, &scene, dt, 123));
+            let setup = body(&stored).split("dump settle").next().unwrap().to_string();
+            assert_eq!(bench, format!("{setup}run 123\n"), "{}", c.name);
+        }
+    }
 
     /// Rows of a damaged dump (too short, an id of 0, NaN or -1) are left out; the others keep
     /// their order by id, ids counted from 0.
