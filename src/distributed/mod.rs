@@ -212,7 +212,8 @@ struct Migrants {
 /// ghost's next step needs of its owner.
 #[derive(Serialize, Deserialize)]
 struct Ghosts {
-    motion: Vec<f64>,
+    #[serde(with = "serde_bytes")]
+    motion: Vec<u8>,
     /// Their ids and indices in the order, right after a rebuild.
     gidx: Option<(Vec<u32>, Vec<u64>)>,
 }
@@ -502,16 +503,32 @@ impl<C: Comm> Part<C> {
                 out[q].1.walls.push((p.id[g as usize], wall, h, r));
             }
         }
+        // This rank's own block stays here, as the round trip through its bytes would leave it (the
+        // force and torque scratch are not serialised); the others go through the all-to-all.
+        let mut kept = Migrants::default();
         let bytes: Vec<Vec<u8>> = out
             .into_iter()
-            .map(|(idx, mut m)| {
+            .enumerate()
+            .map(|(q, (idx, mut m))| {
                 m.grains = p.subset(&idx);
+                if q == me {
+                    m.grains.force.clear();
+                    m.grains.torque.clear();
+                    kept = m;
+                    return Vec::new();
+                }
                 encode(&m)
             })
             .collect();
-        self.cost.migrated_bytes +=
-            bytes.iter().enumerate().filter(|(q, _)| *q != me).map(|(_, b)| b.len() as u64).sum::<u64>();
-        let got: Vec<Migrants> = self.comm.alltoall(bytes).iter().map(|b| decode(b)).collect();
+        self.cost.migrated_bytes += bytes.iter().map(|b| b.len() as u64).sum::<u64>();
+        let mut got: Vec<Migrants> = self
+            .comm
+            .alltoall(bytes)
+            .iter()
+            .enumerate()
+            .map(|(q, b)| if q == me { Migrants::default() } else { decode(b) })
+            .collect();
+        got[me] = kept;
 
         // The grains in the order of the last rebuild, their slots between them.
         let mut arrived = Particles::new(p.orientation.is_some());
@@ -647,7 +664,7 @@ impl<C: Comm> Part<C> {
         let from: Vec<usize> = self.recvs.iter().map(|r| r.0).collect();
         let got: Vec<Ghosts> = self.comm.exchange(out, &from).iter().map(|b| decode(b)).collect();
         for ((q, range), got) in self.recvs.iter().zip(&got) {
-            let motion = Some(&got.motion).filter(|m| m.len() == range.len() * motion_len(p, gear));
+            let motion = Some(&got.motion).filter(|m| m.len() == 8 * range.len() * motion_len(p, gear));
             let motion = motion.ok_or_else(|| Error::Distributed {
                 rank: *q,
                 size,

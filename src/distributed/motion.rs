@@ -37,37 +37,46 @@ pub(super) fn motion_len(p: &Particles, gear: bool) -> usize {
     3 * motion_vectors(p, gear).len() + 4 * motion_quats(p, gear).len()
 }
 
-/// The motion of grains `idx` ([`motion_vectors`], [`motion_quats`]), array by array.
-pub(super) fn write_motion(p: &Particles, idx: &[usize], gear: bool) -> Vec<f64> {
-    let mut out = Vec::with_capacity(idx.len() * motion_len(p, gear));
+/// The motion of grains `idx` ([`motion_vectors`], [`motion_quats`]), array by array, each value
+/// as its 8 little-endian bytes (a copy, not a serialisation: the halo's message is read back at
+/// memory speed, bit for bit).
+pub(super) fn write_motion(p: &Particles, idx: &[usize], gear: bool) -> Vec<u8> {
+    let mut out = Vec::with_capacity(8 * idx.len() * motion_len(p, gear));
     for a in motion_vectors(p, gear) {
-        out.extend(idx.iter().flat_map(|&i| [a[i].x, a[i].y, a[i].z]));
+        for &i in idx {
+            for v in [a[i].x, a[i].y, a[i].z] {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
     }
     for a in motion_quats(p, gear) {
-        out.extend(idx.iter().flat_map(|&i| [a[i].i, a[i].j, a[i].k, a[i].w]));
+        for &i in idx {
+            for v in [a[i].i, a[i].j, a[i].k, a[i].w] {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
     }
     out
 }
 
-/// Overwrite the motion of grains `range` with `values` ([`write_motion`]'s layout).
-pub(super) fn read_motion(p: &mut Particles, range: Range<usize>, gear: bool, values: &[f64]) {
-    let n = range.len();
-    let mut at = 0;
+/// Overwrite the motion of grains `range` with `bytes` ([`write_motion`]'s layout, whose length
+/// the caller checked: 8 [`motion_len`] bytes a grain).
+pub(super) fn read_motion(p: &mut Particles, range: Range<usize>, gear: bool, bytes: &[u8]) {
+    let mut values = bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")));
+    let mut next = || values.next().expect("the length was checked");
     for a in motion_vectors_mut(p, gear) {
-        for (k, i) in range.clone().enumerate() {
-            a[i] = Vec3::new(values[at + 3 * k], values[at + 3 * k + 1], values[at + 3 * k + 2]);
+        for i in range.clone() {
+            a[i] = Vec3::new(next(), next(), next());
         }
-        at += 3 * n;
     }
     if let Some(o) = &mut p.orientation {
         let quats: Vec<&mut Vec<crate::Quat>> =
             if gear { vec![&mut o.q, &mut o.q1, &mut o.q2, &mut o.q3, &mut o.q4] } else { vec![&mut o.q] };
         for a in quats {
-            for (k, i) in range.clone().enumerate() {
-                let v = &values[at + 4 * k..at + 4 * k + 4];
-                a[i] = crate::Quat::new(v[3], v[0], v[1], v[2]);
+            for i in range.clone() {
+                let (x, y, z, w) = (next(), next(), next(), next());
+                a[i] = crate::Quat::new(w, x, y, z);
             }
-            at += 4 * n;
         }
     }
 }
