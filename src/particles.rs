@@ -295,10 +295,18 @@ impl Particles {
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
         for i in 0..self.len() {
-            e += 0.5 * self.mass[i] * self.velocity[i].norm_squared();
-            e += 0.5 * self.rotational_energy_of(i);
+            let [translation, rotation] = self.kinetic_terms(i);
+            e += translation;
+            e += rotation;
         }
         e
+    }
+
+    /// The two terms of grain `i` that [`Self::kinetic_energy`] adds, in its order: translation
+    /// ½ m v² and rotation ½ ω_b · I ω_b (J). Added in the same order over the grains of several
+    /// ranks, they give its sum bit for bit.
+    pub fn kinetic_terms(&self, i: usize) -> [f64; 2] {
+        [0.5 * self.mass[i] * self.velocity[i].norm_squared(), 0.5 * self.rotational_energy_of(i)]
     }
 
     /// Twice the rotational kinetic energy of grain `i`, `ω_b · I ω_b` (J).

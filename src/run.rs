@@ -77,8 +77,47 @@ pub(crate) enum Reads {
     Nothing,
     /// The grains' state (the outflow count).
     Grains,
+    /// An energy row's sums over the grains ([`Tally`]), and the outflow count's grains too when
+    /// the flag is set; the whole world instead if the row opens the orifice
+    /// ([`Run::opens_with`]).
+    Energy(bool),
     /// The whole world: grains, list and the forces of its slots.
     World,
+}
+
+/// What an energy row reads of the grains, summed over some of them (a rank's own grains, in the
+/// single process's order): what a distributed run gathers at an energy row instead of the world.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub(crate) struct Tally {
+    /// Each grain's two kinetic-energy terms (J, [`Particles::kinetic_terms`]), in the order.
+    pub kinetic: Vec<[f64; 2]>,
+    /// The first grain out of the container, its id and what it did: the error [`Run`] stops with.
+    pub escaped: Option<(u32, String)>,
+    /// Grain-grain contacts of these grains' pair slots.
+    pub contacts: usize,
+}
+
+impl Tally {
+    /// The tallies of several parts of the grains, in their order, as one.
+    pub fn join(parts: Vec<Tally>) -> Tally {
+        let mut all = Tally::default();
+        for t in parts {
+            all.kinetic.extend(t.kinetic);
+            all.escaped = all.escaped.or(t.escaped);
+            all.contacts += t.contacts;
+        }
+        all
+    }
+
+    /// The total kinetic energy (J), added as [`Particles::kinetic_energy`] adds it.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for &[translation, rotation] in &self.kinetic {
+            e += translation;
+            e += rotation;
+        }
+        e
+    }
 }
 
 /// Intervals in steps (0: never).
@@ -280,27 +319,69 @@ impl<L: SceneLaw> Run<L> {
     /// distributed run does at a step whose bookkeeping reads only the grains ([`Reads::Grains`]),
     /// so that it gathers the few grains that crossed instead of all of them.
     pub(crate) fn book_observed(&mut self, crossed: Option<Vec<(u32, f64)>>) -> Result<Due, Error> {
+        self.book_tallied(crossed, None)
+    }
+
+    /// Whether an energy row of kinetic energy `ke` (J) over `grains` grains at this step opens
+    /// the orifice (the settling is over): a distributed run then gathers the world for the
+    /// opening ([`Reads::Energy`]).
+    pub(crate) fn opens_with(&self, ke: f64, grains: usize) -> bool {
+        let f = &self.scene.fill;
+        let t = self.world.time;
+        let settled = ke / (grains as f64) < f.settle_energy;
+        self.phase == Phase::Settling && t >= f.settle_min_time - 1e-12 && (settled || t >= f.settle_max_time - 1e-12)
+    }
+
+    /// The tally of grains `range` of `p` (the world's grains, or a rank's own among its ghosts),
+    /// their pair slots in `pairs` (each pair once, by its first grain), for an energy row
+    /// ([`Reads::Energy`]). The escape message is [`Run::check_contained`]'s, led by the grain id.
+    pub(crate) fn tally(&self, p: &crate::Particles, range: std::ops::Range<usize>, pairs: &[[u32; 2]]) -> Tally {
+        let base = self.scene.base_radius(&self.container);
+        let escaped = range.clone().find_map(|i| {
+            let how = self.container.escaped(&p.position[i], p.radius[i], base)?;
+            Some((p.id[i], escape_what(how, p, i)))
+        });
+        let contacts = pairs
+            .iter()
+            .filter(|pr| {
+                let (i, j) = (pr[0] as usize, pr[1] as usize);
+                let s = p.radius[i] + p.radius[j];
+                (p.position[j] - p.position[i]).norm_squared() < s * s
+            })
+            .count();
+        Tally { kinetic: range.map(|i| p.kinetic_terms(i)).collect(), escaped, contacts }
+    }
+
+    /// [`Run::book_observed`], an energy row's sums given as `tally` (every rank's, joined:
+    /// [`Tally::join`], and the list's build count) instead of read from the world; not for a row
+    /// that opens the orifice ([`Run::opens_with`]), which reads the world.
+    pub(crate) fn book_tallied(
+        &mut self,
+        crossed: Option<Vec<(u32, f64)>>,
+        tally: Option<Measured>,
+    ) -> Result<Due, Error> {
         let mut due = Due::default();
         let s = self.world.step_count;
         let t = self.world.time;
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
         if hits(self.every.energy) {
-            self.check_contained()?;
-            let ke = self.world.particles.kinetic_energy();
-            self.energy.push(EnergyRow {
-                time: t,
-                kinetic_energy: ke,
-                contacts: self.world.contact_count(),
-                builds: self.world.neighbours.builds,
-                grains: self.world.particles.len(),
-                phase: self.phase,
-            });
-            let f = &self.scene.fill;
-            let settled = ke / (self.world.particles.len() as f64) < f.settle_energy;
-            if self.phase == Phase::Settling
-                && t >= f.settle_min_time - 1e-12
-                && (settled || t >= f.settle_max_time - 1e-12)
-            {
+            let tallied = tally.is_some();
+            let (ke, contacts, builds, grains) = match tally {
+                Some(Measured { tally, builds }) => {
+                    if let Some((id, what)) = tally.escaped {
+                        return Err(Error::Diverged { id, step: s, time: t, what, cause: ESCAPE_CAUSE.into() });
+                    }
+                    (tally.kinetic_energy(), tally.contacts, builds, tally.kinetic.len())
+                }
+                None => {
+                    self.check_contained()?;
+                    let w = &self.world;
+                    (w.particles.kinetic_energy(), w.contact_count(), w.neighbours.builds, w.particles.len())
+                }
+            };
+            self.energy.push(EnergyRow { time: t, kinetic_energy: ke, contacts, builds, grains, phase: self.phase });
+            if self.opens_with(ke, grains) {
+                debug_assert!(!tallied, "a row that opens the orifice reads the world, not a tally");
                 self.open()?;
                 due.opened = true;
             }
@@ -335,14 +416,14 @@ impl<L: SceneLaw> Run<L> {
     }
 
     /// What [`Run::book`] at step `s` (the world's step count once the steps are done) reads of
-    /// the grains: nothing (a step of no bookkeeping), the grains alone (an outflow count), or the
-    /// whole world (a measurement of the energy and contacts, the opening, a reinsertion, the end,
-    /// an output). A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
+    /// the grains: nothing (a step of no bookkeeping), the grains alone (an outflow count), an
+    /// energy row's sums (and the outflow count's grains if it falls on this step too), or the
+    /// whole world (the opening, a reinsertion, the end, an output). A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
     pub(crate) fn book_reads(&self, s: u64) -> Reads {
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
         let e = &self.every;
         let mut reads = Reads::Nothing;
-        if hits(e.energy) || hits(e.snapshot) || hits(e.vtk) || hits(e.checkpoint) {
+        if hits(e.snapshot) || hits(e.vtk) || hits(e.checkpoint) {
             return Reads::World;
         }
         if self.phase == Phase::Discharging {
@@ -355,6 +436,9 @@ impl<L: SceneLaw> Run<L> {
             if hits(e.observe) || since.is_multiple_of(e.reinsert) {
                 reads = Reads::Grains;
             }
+        }
+        if hits(e.energy) {
+            return Reads::Energy(matches!(reads, Reads::Grains));
         }
         reads
     }
@@ -461,13 +545,8 @@ impl<L: SceneLaw> Run<L> {
                     id: p.id[i],
                     step: self.world.step_count,
                     time: self.world.time,
-                    what: format!(
-                        "left the container {how} at {:?} m with velocity {:?} m/s",
-                        p.position[i], p.velocity[i]
-                    ),
-                    cause: "a time step too large for the contact stiffness, or grains overlapping at the start \
-                            (the last good checkpoint is kept)"
-                        .into(),
+                    what: escape_what(how, p, i),
+                    cause: ESCAPE_CAUSE.into(),
                 });
             }
         }
@@ -505,4 +584,22 @@ impl<L: SceneLaw> Run<L> {
         let m: f64 = (from..complete).map(|k| c.mass.get(k).copied().unwrap_or(0.0)).sum();
         Some(m / ((complete - from) as f64 * c.bin))
     }
+}
+
+/// An energy row's sums over the grains of every rank and the list's build count, given to
+/// [`Run::book_tallied`] instead of the world.
+#[derive(Clone, Debug)]
+pub(crate) struct Measured {
+    /// Every rank's tally, joined.
+    pub tally: Tally,
+    /// Neighbour-list builds so far.
+    pub builds: u64,
+}
+
+/// Why a grain leaves the container, as [`Run`] says it.
+const ESCAPE_CAUSE: &str = "a time step too large for the contact stiffness, or grains overlapping at the start (the last good checkpoint is kept)";
+
+/// What an escaped grain `i` of `p` did (`how`: [`crate::scene::Container::escaped`]'s word).
+fn escape_what(how: &str, p: &crate::Particles, i: usize) -> String {
+    format!("left the container {how} at {:?} m with velocity {:?} m/s", p.position[i], p.velocity[i])
 }

@@ -340,6 +340,11 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
         gather_all(&self.part.comm, &(self.part.cost, self.part.owned.len()))
     }
 
+    /// Every rank's `value`, in rank order, on every rank (a collective).
+    pub(crate) fn gather_all<T: Serialize + serde::de::DeserializeOwned>(&self, value: &T) -> Vec<T> {
+        gather_all(&self.part.comm, value)
+    }
+
     /// This rank's number and the number of ranks.
     pub fn rank(&self) -> (usize, usize) {
         (self.part.comm.rank(), self.part.comm.size())

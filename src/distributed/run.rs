@@ -7,12 +7,15 @@
 //! the opening), the ranks continue from the changed world ([`Rank::redistribute`]). So a run on
 //! any number of ranks is the single process's run, outputs included, bit for bit.
 //!
-//! The cost of this first version: each rank holds the whole world besides its share; the steps
+//! The cost of this first version: each rank holds the whole world besides its share. The steps
 //! whose bookkeeping reads only the grains (the outflow count, every 1e-4 s) gather the grains that
 //! crossed the counting plane since the last count, each rank its own in the single process's
-//! order ([`Rank::gather_crossings`]); those that read more gather the world (the energy rows, the
-//! reinsertions, the outputs: [`Run::book_reads`]). The energy rows could reduce what each rank
-//! holds instead of gathering it.
+//! order ([`Rank::gather_crossings`]). An energy row (every 1e-3 s) gathers each rank's tally of
+//! its own grains ([`Run::tally`]: their two kinetic-energy terms, 16 B a grain, added on every
+//! rank in the single process's order, so the same sum bit for bit; the first escaped grain; the
+//! contacts of their pair slots), unless the row opens the orifice or a grain escaped. The steps
+//! that read more gather the world (the opening, the reinsertions, the end, the outputs:
+//! [`Run::book_reads`]).
 
 use super::{Comm, Rank};
 use crate::Error;
@@ -25,6 +28,8 @@ pub struct RankRun<L: SceneLaw, C: Comm> {
     /// that read it (what its outputs and its checkpoint write; [`RankRun::gathered`] between two).
     pub run: Run<L>,
     rank: Rank<L, C>,
+    /// Bookkeeping steps so far that read an energy row's tally, and that gathered the world.
+    tallies: (u64, u64),
 }
 
 impl<L: SceneLaw, C: Comm> RankRun<L, C> {
@@ -40,7 +45,7 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
             ));
         }
         let rank = Rank::new(run.world.clone(), comm)?;
-        Ok(RankRun { run, rank })
+        Ok(RankRun { run, rank, tallies: (0, 0) })
     }
 
     /// True once the discharge is over.
@@ -56,18 +61,37 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         }
         self.rank.run_steps(self.run.quiet_steps().min(max.max(1)))?;
         let w = &self.rank.world;
-        let crossed = match self.run.book_reads(w.step_count) {
-            Reads::World => {
-                self.run.world = self.rank.gather_world();
-                None
-            }
-            Reads::Grains => Some(self.rank.gather_crossings(self.run.outflow.as_ref().expect("counting"))),
-            Reads::Nothing => None,
-        };
-        let w = &self.rank.world;
         (self.run.world.step_count, self.run.world.time) = (w.step_count, w.time);
+        let reads = self.run.book_reads(w.step_count);
+        let crossings = |r: &Rank<L, C>, run: &Run<L>| r.gather_crossings(run.outflow.as_ref().expect("counting"));
+        let (crossed, mut measured) = match reads {
+            Reads::World => (None, None),
+            Reads::Grains => (Some(crossings(&self.rank, &self.run)), None),
+            Reads::Energy(grains) => {
+                let p = &w.particles;
+                let nl = &w.neighbours;
+                let own = self.rank.owned_range();
+                let pairs = &nl.pairs[nl.pair_start[own.start] as usize..nl.pair_start[own.end] as usize];
+                let mine = self.run.tally(p, own, pairs);
+                let tally = crate::run::Tally::join(self.rank.gather_all(&mine));
+                let crossed = grains.then(|| crossings(&self.rank, &self.run));
+                (crossed, Some(crate::run::Measured { tally, builds: nl.builds }))
+            }
+            Reads::Nothing => (None, None),
+        };
+        // A row that opens the orifice, or that stops on an escaped grain, reads the world.
+        let opens = measured.as_ref().is_some_and(|m| {
+            m.tally.escaped.is_some() || self.run.opens_with(m.tally.kinetic_energy(), m.tally.kinetic.len())
+        });
+        if matches!(reads, Reads::World) || opens {
+            self.run.world = self.rank.gather_world();
+            measured = None;
+            self.tallies.1 += 1;
+        } else if measured.is_some() {
+            self.tallies.0 += 1;
+        }
         let before = (self.run.reinserted, self.run.open_step);
-        let due = self.run.book_observed(crossed)?;
+        let due = self.run.book_tallied(crossed, measured)?;
         if (self.run.reinserted, self.run.open_step) != before {
             self.rank.redistribute(self.run.world.clone())?;
         }
@@ -110,6 +134,12 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
             balance += &format!("{},{:.9e},{},{:.6e},{:.6e}\n", c.step, c.time, c.layers, c.grains, c.work);
         }
         (ranks, balance)
+    }
+
+    /// Bookkeeping steps so far whose energy row read only its tally ([`Reads::Energy`]: each
+    /// rank's grains' energy terms, 16 B a grain, and counts), and steps that gathered the world.
+    pub fn gathers(&self) -> (u64, u64) {
+        self.tallies
     }
 
     /// The rank stepping this run's grains.

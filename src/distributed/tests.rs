@@ -263,9 +263,10 @@ fn small_hopper_to_the_end() -> Run<ThesisContact> {
 /// A scene run on ranks is the single process's run, bookkeeping included: the small hopper of the
 /// tests (150 grains filled, settled 3 ms, discharged 150 ms with a reinsertion every 5 ms) on 2
 /// and 3 ranks ends with the single process's grains, list and history, outflow counts, energy
-/// rows and reinsertions, bit for bit. Fails when a reinsertion or the opening reaches the ranks
-/// differently (they must continue from the changed world), or a bookkeeping step reads a world
-/// the ranks gathered wrong.
+/// rows and reinsertions, bit for bit, its energy rows summed from the ranks' tallies. Fails when a
+/// reinsertion or the opening reaches the ranks differently (they must continue from the changed
+/// world), a bookkeeping step reads a world the ranks gathered wrong, or a tally sums the
+/// kinetic energy or counts the contacts otherwise than the single process.
 #[test]
 fn a_scene_runs_on_ranks_as_on_one_process() {
     let fresh = small_hopper;
@@ -279,9 +280,15 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
             while !run.finished() {
                 run.steps(u64::MAX).expect("the hopper runs on ranks");
             }
-            run.run
+            (run.gathers(), run.run)
         });
-        let end = &ends[0];
+        let ((tallied, gathered), end) = (ends[0].0, &ends[0].1);
+        // Most energy rows were summed from the ranks' tallies, not from a gathered world.
+        assert!(
+            tallied > 0 && tallied + gathered >= end.energy.len() as u64 && gathered < end.energy.len() as u64,
+            "{size} ranks: {tallied} rows tallied, {gathered} worlds gathered, {} energy rows",
+            end.energy.len()
+        );
         same_world(&end.world, &single.world).unwrap_or_else(|e| panic!("{size} ranks: {e}"));
         assert_eq!(
             (end.reinserted, end.reinsert_failures),
