@@ -91,8 +91,8 @@ pub(crate) enum Reads {
 pub(crate) struct Tally {
     /// Each grain's two kinetic-energy terms (J, [`Particles::kinetic_terms`]), in the order.
     pub kinetic: Vec<[f64; 2]>,
-    /// The first grain out of the container, its id and what it did: the error [`Run`] stops with.
-    pub escaped: Option<(u32, String)>,
+    /// Whether a grain is out of the container (the row then reads the world, whose check names it).
+    pub escaped: bool,
     /// Grain-grain contacts of these grains' pair slots.
     pub contacts: usize,
 }
@@ -103,7 +103,7 @@ impl Tally {
         let mut all = Tally::default();
         for t in parts {
             all.kinetic.extend(t.kinetic);
-            all.escaped = all.escaped.or(t.escaped);
+            all.escaped |= t.escaped;
             all.contacts += t.contacts;
         }
         all
@@ -334,21 +334,11 @@ impl<L: SceneLaw> Run<L> {
 
     /// The tally of grains `range` of `p` (the world's grains, or a rank's own among its ghosts),
     /// their pair slots in `pairs` (each pair once, by its first grain), for an energy row
-    /// ([`Reads::Energy`]). The escape message is [`Run::check_contained`]'s, led by the grain id.
+    /// ([`Reads::Energy`]); whether one is out of the container as [`Run::check_contained`] tests it.
     pub(crate) fn tally(&self, p: &crate::Particles, range: std::ops::Range<usize>, pairs: &[[u32; 2]]) -> Tally {
         let base = self.scene.base_radius(&self.container);
-        let escaped = range.clone().find_map(|i| {
-            let how = self.container.escaped(&p.position[i], p.radius[i], base)?;
-            Some((p.id[i], escape_what(how, p, i)))
-        });
-        let contacts = pairs
-            .iter()
-            .filter(|pr| {
-                let (i, j) = (pr[0] as usize, pr[1] as usize);
-                let s = p.radius[i] + p.radius[j];
-                (p.position[j] - p.position[i]).norm_squared() < s * s
-            })
-            .count();
+        let escaped = range.clone().any(|i| self.container.escaped(&p.position[i], p.radius[i], base).is_some());
+        let contacts = crate::world::overlapping_pairs(p, pairs);
         Tally { kinetic: range.map(|i| p.kinetic_terms(i)).collect(), escaped, contacts }
     }
 
@@ -368,9 +358,7 @@ impl<L: SceneLaw> Run<L> {
             let tallied = tally.is_some();
             let (ke, contacts, builds, grains) = match tally {
                 Some(Measured { tally, builds }) => {
-                    if let Some((id, what)) = tally.escaped {
-                        return Err(Error::Diverged { id, step: s, time: t, what, cause: ESCAPE_CAUSE.into() });
-                    }
+                    debug_assert!(!tally.escaped, "a row with an escaped grain reads the world");
                     (tally.kinetic_energy(), tally.contacts, builds, tally.kinetic.len())
                 }
                 None => {
@@ -545,8 +533,13 @@ impl<L: SceneLaw> Run<L> {
                     id: p.id[i],
                     step: self.world.step_count,
                     time: self.world.time,
-                    what: escape_what(how, p, i),
-                    cause: ESCAPE_CAUSE.into(),
+                    what: format!(
+                        "left the container {how} at {:?} m with velocity {:?} m/s",
+                        p.position[i], p.velocity[i]
+                    ),
+                    cause: "a time step too large for the contact stiffness, or grains overlapping at the start \
+                            (the last good checkpoint is kept)"
+                        .into(),
                 });
             }
         }
@@ -594,12 +587,4 @@ pub(crate) struct Measured {
     pub tally: Tally,
     /// Neighbour-list builds so far.
     pub builds: u64,
-}
-
-/// Why a grain leaves the container, as [`Run`] says it.
-const ESCAPE_CAUSE: &str = "a time step too large for the contact stiffness, or grains overlapping at the start (the last good checkpoint is kept)";
-
-/// What an escaped grain `i` of `p` did (`how`: [`crate::scene::Container::escaped`]'s word).
-fn escape_what(how: &str, p: &crate::Particles, i: usize) -> String {
-    format!("left the container {how} at {:?} m with velocity {:?} m/s", p.position[i], p.velocity[i])
 }

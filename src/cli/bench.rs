@@ -376,15 +376,17 @@ pub(crate) fn bench_skip(grains: usize, steps: u64) -> Result<i32, Error> {
     Ok(0)
 }
 
+/// The median of `v` (the mean of the middle two for an even count).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
 pub(crate) fn bench_liggghts(grains: usize, steps: u64, rounds: usize) -> Result<i32, Error> {
     if rounds == 0 {
         return Err(Error::invalid("--rounds", 0, "an integer >= 1"));
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-    };
     let (mut ours, mut ligs, mut lams, mut r_lig, mut r_lam) = (vec![], vec![], vec![], vec![], vec![]);
     let mut rows = String::new();
     let mut lammps_version = None;
@@ -469,11 +471,6 @@ pub(crate) fn bench_liggghts_hopper(
     let exe = std::env::current_exe().map_err(|e| Error::Io { path: "current executable".into(), source: e })?;
     let grains = inputs.initial.len();
     let work = grains as f64 * steps as f64;
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-    };
     println!(
         "bench liggghts-hopper: {} ({grains} grains, Θ = 60°, D = {d_over_r}R, hertz tangential history, Verlet), \
          {steps} steps of {:.4e} s ({time} s of settling from the fill), one thread a process; {}",
@@ -558,9 +555,7 @@ fn rank_side_child(
     round: usize,
     splits: &mut Vec<String>,
 ) -> Result<(f64, u64), Error> {
-    let out = std::process::Command::new("mpirun")
-        .args(["--oversubscribe", "-n", &processes.to_string()])
-        .arg(exe)
+    let out = crate::validate::liggghts::mpirun(processes, exe)
         .args([
             "bench",
             "liggghts-hopper",
@@ -570,8 +565,6 @@ fn rank_side_child(
             "--d-over-r",
             &d_over_r.to_string(),
         ])
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .output()
         .map_err(|e| Error::Io {
             path: "mpirun".into(),

@@ -12,7 +12,7 @@
 //! crossed the counting plane since the last count, each rank its own in the single process's
 //! order ([`Rank::gather_crossings`]). An energy row (every 1e-3 s) gathers each rank's tally of
 //! its own grains ([`Run::tally`]: their two kinetic-energy terms, 16 B a grain, added on every
-//! rank in the single process's order, so the same sum bit for bit; the first escaped grain; the
+//! rank in the single process's order, so the same sum bit for bit; whether a grain escaped; the
 //! contacts of their pair slots), unless the row opens the orifice or a grain escaped. The steps
 //! that read more gather the world (the opening, the reinsertions, the end, the outputs:
 //! [`Run::book_reads`]).
@@ -80,9 +80,9 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
             Reads::Nothing => (None, None),
         };
         // A row that opens the orifice, or that stops on an escaped grain, reads the world.
-        let opens = measured.as_ref().is_some_and(|m| {
-            m.tally.escaped.is_some() || self.run.opens_with(m.tally.kinetic_energy(), m.tally.kinetic.len())
-        });
+        let opens = measured
+            .as_ref()
+            .is_some_and(|m| m.tally.escaped || self.run.opens_with(m.tally.kinetic_energy(), m.tally.kinetic.len()));
         if matches!(reads, Reads::World) || opens {
             self.run.world = self.rank.gather_world();
             measured = None;

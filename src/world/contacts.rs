@@ -85,16 +85,7 @@ impl<L: ContactLaw> World<L> {
     /// Number of sphere pairs in contact at the last force evaluation (for clumps, member pairs:
     /// two clumps may touch at two places).
     pub fn contact_count(&self) -> usize {
-        let p = self.contact_spheres();
-        self.neighbours
-            .pairs
-            .iter()
-            .filter(|pr| {
-                let (i, j) = (pr[0] as usize, pr[1] as usize);
-                let s = p.radius[i] + p.radius[j];
-                (p.position[j] - p.position[i]).norm_squared() < s * s
-            })
-            .count()
+        overlapping_pairs(self.contact_spheres(), &self.neighbours.pairs)
     }
 
     /// Every pair slot of the list: the two grain ids (of contact spheres: members for clumps,
@@ -110,4 +101,16 @@ impl<L: ContactLaw> World<L> {
             })
             .collect()
     }
+}
+
+/// How many of the pairs `pairs` (indices into `p`) overlap: the grain-grain contacts among them.
+pub(crate) fn overlapping_pairs(p: &Particles, pairs: &[[u32; 2]]) -> usize {
+    pairs
+        .iter()
+        .filter(|pr| {
+            let (i, j) = (pr[0] as usize, pr[1] as usize);
+            let s = p.radius[i] + p.radius[j];
+            (p.position[j] - p.position[i]).norm_squared() < s * s
+        })
+        .count()
 }

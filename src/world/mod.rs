@@ -36,6 +36,7 @@ mod passes;
 mod simd;
 mod sweep;
 
+pub(crate) use contacts::overlapping_pairs;
 use passes::*;
 pub use simd::{set_avx2, uses_avx2};
 use sweep::*;

@@ -316,19 +316,21 @@ pub(crate) fn invoke_peer_on(
     workdir: &Path,
 ) -> Result<String, Error> {
     let args = ["-in", "in.case", "-echo", "none", "-log", log];
-    let mut cmd = if processes > 1 {
-        let mut m = std::process::Command::new("mpirun");
-        m.args(["--oversubscribe", "-n", &processes.to_string(), program]);
-        m.env("OMPI_ALLOW_RUN_AS_ROOT", "1").env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
-        m
-    } else {
-        std::process::Command::new(program)
-    };
+    let mut cmd = if processes > 1 { mpirun(processes, program) } else { std::process::Command::new(program) };
     let out = cmd.args(args).current_dir(workdir).output().map_err(|e| Error::Io {
         path: if processes > 1 { "mpirun".into() } else { program.into() },
         source: std::io::Error::new(e.kind(), format!("{e} ({install})")),
     })?;
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// `mpirun --oversubscribe -n processes program` (Open MPI), allowed to run as root as in this
+/// project's containers; its arguments to add.
+pub(crate) fn mpirun(processes: usize, program: impl AsRef<std::ffi::OsStr>) -> std::process::Command {
+    let mut m = std::process::Command::new("mpirun");
+    m.args(["--oversubscribe", "-n", &processes.to_string()]).arg(program);
+    m.env("OMPI_ALLOW_RUN_AS_ROOT", "1").env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    m
 }
 
 /// Run `liggghts -in in.case` in `workdir` (the inputs already written); its standard output and
