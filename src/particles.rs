@@ -73,6 +73,18 @@ pub fn uniform_radii<G: Rng>(rng: &mut G, count: usize, mean: f64, tolerance: f6
     (0..count).map(|_| mean * (1.0 + tolerance * (2.0 * rng.r#gen::<f64>() - 1.0))).collect()
 }
 
+/// The sum of grains' kinetic-energy terms ([`Particles::kinetic_terms`]) in their order, each
+/// grain's translation then its rotation (J): the one sum of [`Particles::kinetic_energy`] and of a
+/// distributed run's energy rows, so both give the same bits.
+pub(crate) fn sum_kinetic_terms(terms: impl Iterator<Item = [f64; 2]>) -> f64 {
+    let mut e = 0.0;
+    for [translation, rotation] in terms {
+        e += translation;
+        e += rotation;
+    }
+    e
+}
+
 /// Apply the generic function `$f(&mut Vec<T>, $arg)` to every per-grain array of `$p`, the
 /// orientation arrays included: one list of the arrays for every operation that reshapes them.
 macro_rules! for_each_array {
@@ -293,13 +305,7 @@ impl Particles {
 
     /// Total kinetic energy, translational plus rotational (J).
     pub fn kinetic_energy(&self) -> f64 {
-        let mut e = 0.0;
-        for i in 0..self.len() {
-            let [translation, rotation] = self.kinetic_terms(i);
-            e += translation;
-            e += rotation;
-        }
-        e
+        sum_kinetic_terms((0..self.len()).map(|i| self.kinetic_terms(i)))
     }
 
     /// The two terms of grain `i` that [`Self::kinetic_energy`] adds, in its order: translation

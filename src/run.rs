@@ -111,12 +111,7 @@ impl Tally {
 
     /// The total kinetic energy (J), added as [`Particles::kinetic_energy`] adds it.
     pub fn kinetic_energy(&self) -> f64 {
-        let mut e = 0.0;
-        for &[translation, rotation] in &self.kinetic {
-            e += translation;
-            e += rotation;
-        }
-        e
+        crate::particles::sum_kinetic_terms(self.kinetic.iter().copied())
     }
 }
 
@@ -311,15 +306,7 @@ impl<L: SceneLaw> Run<L> {
     /// the reinsertion, the end and the outputs due at this step (nothing at a quiet step). A
     /// distributed run ([`crate::distributed::RankRun`]) does it on the world its ranks gather.
     pub(crate) fn book(&mut self) -> Result<Due, Error> {
-        self.book_observed(None)
-    }
-
-    /// [`Run::book`], the outflow count's grains given as `crossed` (id, mass in kg, in the
-    /// order: [`OutflowCounter::crossings`] of every rank) instead of read from the world: what a
-    /// distributed run does at a step whose bookkeeping reads only the grains ([`Reads::Grains`]),
-    /// so that it gathers the few grains that crossed instead of all of them.
-    pub(crate) fn book_observed(&mut self, crossed: Option<Vec<(u32, f64)>>) -> Result<Due, Error> {
-        self.book_tallied(crossed, None)
+        self.book_tallied(None, None)
     }
 
     /// Whether an energy row of kinetic energy `ke` (J) over `grains` grains at this step opens
@@ -342,8 +329,10 @@ impl<L: SceneLaw> Run<L> {
         Tally { kinetic: range.map(|i| p.kinetic_terms(i)).collect(), escaped, contacts }
     }
 
-    /// [`Run::book_observed`], an energy row's sums given as `tally` (every rank's, joined:
-    /// [`Tally::join`], and the list's build count) instead of read from the world; not for a row
+    /// [`Run::book`], given what a distributed run gathered instead of the world: the outflow
+    /// count's grains as `crossed` (id, mass in kg, in the order: [`OutflowCounter::crossings`] of
+    /// every rank; at a step that reads only them, [`Reads::Grains`]), and an energy row's sums as
+    /// `tally` (every rank's, joined: [`Tally::join`], and the list's build count); not for a row
     /// that opens the orifice ([`Run::opens_with`]), which reads the world.
     pub(crate) fn book_tallied(
         &mut self,
