@@ -7,7 +7,8 @@
 #   scripts/same-bits.sh OLD_BINARY NEW_BINARY [--checkpoints]
 # Cases: the small hopper with the thesis law (Gear-5 and Verlet) and the LIGGGHTS law (Gear-5 and
 # Verlet), the thesis law with the contact-point spring, the dimer clump hopper, the silo, and rolling
-# resistance (EPSD with the thesis law, CDT with LIGGGHTS'), each settled briefly and discharged for 0.05 s.
+# resistance (EPSD with the thesis law, CDT with LIGGGHTS'), each settled briefly and discharged for 0.05 s;
+# and the reinsertion every 5 ms (each placement rule, and the clumps), whose grains must then be reinserted.
 set -euo pipefail
 old=$1; new=$2; cps=${3:-}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,6 +24,10 @@ cases=(
   "silo|$root/scenes/silo.toml --set grains.count=1000"
   "thesis_epsd|--set rolling.model=epsd --set rolling.mu=0.1 --set integration.integrator=verlet"
   "liggghts_cdt|--set model.kind=liggghts --set rolling.model=cdt --set rolling.mu=0.1 --set integration.integrator=verlet"
+  "reinsert_column_top|--set discharge.reinsert_interval=0.005 --set integration.integrator=verlet"
+  "reinsert_surface_area|--set discharge.reinsert_interval=0.005 --set discharge.reinsert_at=surface_area"
+  "reinsert_drop|--set discharge.reinsert_interval=0.005 --set discharge.reinsert_at=drop --set integration.integrator=verlet"
+  "reinsert_clumps|$root/scenes/dimer_hopper.toml --set grains.count=300 --set discharge.reinsert_interval=0.005"
 )
 fail=0
 for c in "${cases[@]}"; do
@@ -53,7 +58,12 @@ for c in "${cases[@]}"; do
       fi
     fi
   fi
-  [ $fail = 0 ] && echo "$name: same bits"
+  case $name in reinsert_*)
+    n=$(awk -F, '$1 == "grains_reinserted" { print $2 + 0 }' "$work/$name-new/summary.csv")
+    awk -v n="$n" 'BEGIN { exit !(n > 0) }' || { echo "$name: no grain reinserted, the case tests nothing"; fail=1; }
+    ;;
+  esac
+  [ $fail = 0 ] && echo "$name: same bits ($(awk -F, '$1 == "grains_reinserted" { print $2 + 0 }' "$work/$name-new/summary.csv") reinserted)"
 done
 rm -rf "$work"
 exit $fail

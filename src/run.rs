@@ -70,19 +70,20 @@ pub struct Due {
     pub opened: bool,
 }
 
-/// What a step's bookkeeping reads of the grains ([`Run::book_reads`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Reads {
-    /// Nothing but the clock.
-    Nothing,
-    /// The grains' state (the outflow count).
-    Grains,
-    /// An energy row's sums over the grains ([`Tally`]), and the outflow count's grains too when
-    /// the flag is set; the whole world instead if the row opens the orifice
-    /// ([`Run::opens_with`]).
-    Energy(bool),
-    /// The whole world: grains, list and the forces of its slots.
-    World,
+/// What a step's bookkeeping reads of the grains ([`Run::book_reads`]): nothing but the clock when
+/// every flag is false.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Reads {
+    /// The whole world: grains, list and the forces of its slots (an output, the end); the
+    /// other flags are then false.
+    pub world: bool,
+    /// The outflow count's grains: those that crossed its plane.
+    pub crossings: bool,
+    /// An energy row's sums over the grains ([`Tally`]); the whole world instead if the row opens
+    /// the orifice ([`Run::opens_with`]).
+    pub energy: bool,
+    /// A reinsertion's grains: the fallen ones and the top of the packing ([`Run::plan_reinsertion`]).
+    pub reinsert: bool,
 }
 
 /// What an energy row reads of the grains, summed over some of them (a rank's own grains, in the
@@ -113,6 +114,17 @@ impl Tally {
     pub fn kinetic_energy(&self) -> f64 {
         crate::particles::sum_kinetic_terms(self.kinetic.iter().copied())
     }
+}
+
+/// A reinsertion of the fallen grains, planned from what it reads of the grains
+/// ([`Run::plan_reinsertion`]) and committed by the step's bookkeeping ([`Run::book_tallied`]).
+#[derive(Clone, Debug)]
+pub(crate) struct Reinsertion {
+    /// Each fallen grain's id, in the order, and where it goes (m; none: it waits for the next
+    /// reinsertion).
+    pub places: Vec<(u32, Option<Vec3>)>,
+    /// The run's random generator after the draws.
+    rng: ChaCha8Rng,
 }
 
 /// Intervals in steps (0: never).
@@ -306,7 +318,7 @@ impl<L: SceneLaw> Run<L> {
     /// the reinsertion, the end and the outputs due at this step (nothing at a quiet step). A
     /// distributed run ([`crate::distributed::RankRun`]) does it on the world its ranks gather.
     pub(crate) fn book(&mut self) -> Result<Due, Error> {
-        self.book_tallied(None, None)
+        self.book_tallied(None, None, None)
     }
 
     /// Whether an energy row of kinetic energy `ke` (J) over `grains` grains at this step opens
@@ -331,13 +343,15 @@ impl<L: SceneLaw> Run<L> {
 
     /// [`Run::book`], given what a distributed run gathered instead of the world: the outflow
     /// count's grains as `crossed` (id, mass in kg, in the order: [`OutflowCounter::crossings`] of
-    /// every rank; at a step that reads only them, [`Reads::Grains`]), and an energy row's sums as
-    /// `tally` (every rank's, joined: [`Tally::join`], and the list's build count); not for a row
-    /// that opens the orifice ([`Run::opens_with`]), which reads the world.
+    /// every rank: [`Reads::crossings`]), an energy row's sums as `tally` (every rank's, joined:
+    /// [`Tally::join`], and the list's build count; not for a row that opens the orifice,
+    /// [`Run::opens_with`], which reads the world), and a reinsertion as `planned`
+    /// ([`Run::plan_reinsertion`], which the caller applies to its grains: [`Reads::reinsert`]).
     pub(crate) fn book_tallied(
         &mut self,
         crossed: Option<Vec<(u32, f64)>>,
         tally: Option<Measured>,
+        planned: Option<&Reinsertion>,
     ) -> Result<Due, Error> {
         let mut due = Due::default();
         let s = self.world.step_count;
@@ -373,8 +387,13 @@ impl<L: SceneLaw> Run<L> {
                     None => counter.observe(&self.world.particles, t),
                 }
             }
-            if since > 0 && since.is_multiple_of(self.every.reinsert) {
-                self.reinsert();
+            if self.reinserts_at(s) {
+                match planned {
+                    Some(plan) => self.commit(plan),
+                    None => self.reinsert(),
+                }
+            } else {
+                debug_assert!(planned.is_none(), "a reinsertion planned at a step without one");
             }
             if since as f64 * self.world.dt >= self.scene.discharge.duration - 1e-12 {
                 self.phase = Phase::Done;
@@ -393,31 +412,38 @@ impl<L: SceneLaw> Run<L> {
     }
 
     /// What [`Run::book`] at step `s` (the world's step count once the steps are done) reads of
-    /// the grains: nothing (a step of no bookkeeping), the grains alone (an outflow count), an
-    /// energy row's sums (and the outflow count's grains if it falls on this step too), or the
-    /// whole world (the opening, a reinsertion, the end, an output). A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
+    /// the grains ([`Reads`]): the outflow count's grains, an energy row's sums, a reinsertion's
+    /// grains (the fallen ones and the packing's top), or the whole world (the opening, the end, an
+    /// output). A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
     pub(crate) fn book_reads(&self, s: u64) -> Reads {
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
         let e = &self.every;
-        let mut reads = Reads::Nothing;
+        let mut reads = Reads::default();
         if hits(e.snapshot) || hits(e.vtk) || hits(e.checkpoint) {
-            return Reads::World;
+            return Reads { world: true, ..reads };
         }
         if self.phase == Phase::Discharging {
             let since = s - self.open_step.expect("open step is set when discharging");
-            if (since > 0 && since.is_multiple_of(e.reinsert))
-                || since as f64 * self.world.dt >= self.scene.discharge.duration - 1e-12
-            {
-                return Reads::World;
+            if since as f64 * self.world.dt >= self.scene.discharge.duration - 1e-12 {
+                return Reads { world: true, ..reads };
             }
-            if hits(e.observe) || since.is_multiple_of(e.reinsert) {
-                reads = Reads::Grains;
-            }
+            reads.reinsert = self.reinserts_at(s);
+            reads.crossings = hits(e.observe) || since.is_multiple_of(e.reinsert);
         }
-        if hits(e.energy) {
-            return Reads::Energy(matches!(reads, Reads::Grains));
-        }
+        reads.energy = hits(e.energy);
         reads
+    }
+
+    /// Whether the bookkeeping of step `s` reinserts the fallen grains (every
+    /// `discharge.reinsert_interval` from the opening).
+    fn reinserts_at(&self, s: u64) -> bool {
+        match (self.phase, self.open_step) {
+            (Phase::Discharging, Some(open)) => {
+                let since = s - open;
+                since > 0 && since.is_multiple_of(self.every.reinsert)
+            }
+            _ => false,
+        }
     }
 
     /// How many steps from now to the next one whose bookkeeping may do something, that one
@@ -477,31 +503,26 @@ impl<L: SceneLaw> Run<L> {
     /// Reinsert (or, without reinsertion, remove) the grains below the counting plane.
     fn reinsert(&mut self) {
         let plane = self.container.z_orifice - self.scene.reinsert_below();
-        let p = &mut self.world.particles;
+        let p = &self.world.particles;
         let fallen: Vec<usize> = (0..p.len()).filter(|&i| p.position[i].z < plane).collect();
         if fallen.is_empty() {
             return;
         }
         if self.scene.discharge.reinsert {
-            let gap = 0.05 * self.scene.grains.radius;
-            let placed = reinsert::reinsert(
-                p,
-                &fallen,
-                &self.container,
-                gap,
-                self.world.gravity,
-                self.scene.discharge.reinsert_at,
-                &mut self.rng,
-            );
-            self.reinsert_failures += (fallen.len() - placed.len()) as u64;
-            let counter = self.outflow.as_mut().expect("counter");
-            for &k in &placed {
-                counter.forget(p.id[k]);
+            // The fallen grains lie below the orifice (the plane is below it), so the grains at
+            // or above it are the others.
+            let tops = reinsert::tops(p, 0..p.len(), self.container.z_orifice);
+            let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+            let ids: Vec<(u32, f64)> = fallen.iter().map(|&k| (p.id[k], p.radius[k])).collect();
+            let plan = self.plan_reinsertion(&ids, &tops, r_max, f64::NEG_INFINITY).expect("all the grains are read");
+            self.commit(&plan);
+            let gravity = self.world.gravity;
+            for (&k, &(_, place)) in fallen.iter().zip(&plan.places) {
+                if let Some(pos) = place {
+                    reinsert::reset(&mut self.world.particles, k, pos, gravity);
+                    self.world.forget_grain(k);
+                }
             }
-            for &k in &placed {
-                self.world.forget_grain(k);
-            }
-            self.reinserted += placed.len() as u64;
         } else {
             let mut remove = vec![false; p.len()];
             for &k in &fallen {
@@ -510,6 +531,39 @@ impl<L: SceneLaw> Run<L> {
             self.world.remove_grains(&remove);
             self.reinserted += fallen.len() as u64;
         }
+    }
+
+    /// Where the reinsertion puts the fallen grains `fallen` (id and radius in m, in the order),
+    /// resting on the packing's grains `tops`, which hold every grain at or above
+    /// `complete_above` (m; −∞: all those at or above the orifice), `r_max` (m) the largest radius
+    /// of all grains: [`reinsert::place`] with the run's random draws. None when `tops` is too
+    /// shallow to be sure of a column's height: the caller reads more of the packing.
+    pub(crate) fn plan_reinsertion(
+        &self,
+        fallen: &[(u32, f64)],
+        tops: &[(Vec3, f64)],
+        r_max: f64,
+        complete_above: f64,
+    ) -> Option<Reinsertion> {
+        let mut rng = self.rng.clone();
+        let radii: Vec<f64> = fallen.iter().map(|&(_, r)| r).collect();
+        let gap = 0.05 * self.scene.grains.radius;
+        let at = self.scene.discharge.reinsert_at;
+        let places = reinsert::place(tops, &radii, r_max, complete_above, &self.container, gap, at, &mut rng)?;
+        Some(Reinsertion { places: fallen.iter().map(|&(id, _)| id).zip(places).collect(), rng })
+    }
+
+    /// The bookkeeping of a planned reinsertion: the draws, the placed grains forgotten by the
+    /// outflow count, the counts of placed and waiting grains. The caller moves the grains.
+    fn commit(&mut self, plan: &Reinsertion) {
+        self.rng = plan.rng.clone();
+        let counter = self.outflow.as_mut().expect("counter");
+        let placed: Vec<u32> = plan.places.iter().filter_map(|&(id, at)| at.map(|_| id)).collect();
+        for &id in &placed {
+            counter.forget(id);
+        }
+        self.reinserted += placed.len() as u64;
+        self.reinsert_failures += (plan.places.len() - placed.len()) as u64;
     }
 
     /// Stop with an error naming the grain if one has left the container through a wall.

@@ -126,6 +126,67 @@ fn reinsertion_keeps_count_and_creates_no_overlap() {
     }
 }
 
+/// A reinsertion planned from the packing's top layers alone (what a distributed run gathers) is
+/// the one planned from all its grains, bit for bit, or is refused: for each placement rule and
+/// cuts 1-32 largest radii below the highest grain, [`reinsert::place`] on the grains above the
+/// cut either returns the same positions and leaves the random generator in the same state, or
+/// returns none and leaves the generator untouched. Shallow cuts must be refused (a column's
+/// height there may come from a grain below the cut) and deep ones accepted, else the test
+/// tests neither branch; claiming a shallow cut complete gives other positions, so the
+/// comparison can fail.
+#[test]
+fn reinsertion_from_the_top_layers_is_the_reinsertion_from_all_grains() {
+    use rand::RngCore;
+    use reinsert::{ReinsertAt, place, tops};
+    let scene = Scene {
+        grains: Grains { count: 800, ..Grains::default() },
+        fill: Fill { method: FillMethod::Random, ..Fill::default() },
+        ..Scene::default()
+    };
+    let mut run = thesis_run(scene);
+    let c: Container = run.container.clone();
+    let p = &mut run.world.particles;
+    let which: Vec<usize> = (0..60).map(|k| k * 11).collect();
+    for &k in &which {
+        p.position[k] = Vec3::new(0.0, 0.0, c.z_orifice - 0.5 - k as f64 * 0.02);
+    }
+    let radii: Vec<f64> = which.iter().map(|&k| p.radius[k]).collect();
+    let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+    let top = p.position.iter().map(|x| x.z).fold(f64::MIN, f64::max);
+    let all = tops(p, 0..p.len(), c.z_orifice);
+    let gap = 1e-4;
+    for at in [ReinsertAt::ColumnTop, ReinsertAt::SurfaceArea, ReinsertAt::Drop] {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let whole = place(&all, &radii, r_max, f64::NEG_INFINITY, &c, gap, at, &mut rng).expect("all grains read");
+        let after = rng.next_u64();
+        let (mut refused, mut accepted) = (0, 0);
+        for depth in [1.0, 2.0, 4.0, 8.0, 16.0, 32.0] {
+            let cut = top - depth * r_max;
+            let some = tops(p, 0..p.len(), cut.max(c.z_orifice));
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            match place(&some, &radii, r_max, cut, &c, gap, at, &mut rng) {
+                Some(places) => {
+                    accepted += 1;
+                    assert!(places == whole, "{at:?}: other positions from the grains {depth} R_max deep");
+                    assert_eq!(rng.next_u64(), after, "{at:?}: other draws from the grains {depth} R_max deep");
+                }
+                None => {
+                    refused += 1;
+                    let fresh = rand_chacha::ChaCha8Rng::seed_from_u64(5).next_u64();
+                    assert_eq!(rng.next_u64(), fresh, "{at:?}: a refused plan moved the generator");
+                }
+            }
+        }
+        assert!(refused > 0 && accepted > 0, "{at:?}: {refused} cuts refused, {accepted} accepted");
+        if at == ReinsertAt::ColumnTop {
+            let shallow = tops(p, 0..p.len(), top - r_max);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let wrong = place(&shallow, &radii, r_max, f64::NEG_INFINITY, &c, gap, at, &mut rng);
+            assert!(wrong.as_ref() != Some(&whole), "the top layer alone claimed complete gives the same positions");
+        }
+    }
+}
+
 /// Uniform over the surface's area: on a surface that is flat for x < 0 and inclined at 30° for
 /// x > 0 (a square layer of touching grains of one size, whose roughness the two-diameter slope
 /// estimate averages out exactly), the inclined half, of the same horizontal area, receives

@@ -38,7 +38,8 @@
 //!
 //! Limits today: spheres (no clumps); the reinsertion of fallen grains (not their removal); the
 //! grains given whole to every rank at the start, and the whole world held by each for the run's
-//! bookkeeping; slabs along z only, so at most one rank per cell layer. Each step's ghosts go
+//! outputs (the reinsertion and the measurements gather only what they read: [`RankRun`]); slabs
+//! along z only, so at most one rank per cell layer. Each step's ghosts go
 //! between neighbours only; a rebuild's migration is an all-to-all (a recut may move a grain to
 //! any rank).
 
@@ -358,6 +359,11 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
     /// Local indices of the grains this rank owns (the others are ghosts).
     pub fn owned_range(&self) -> Range<usize> {
         self.part.owned.clone()
+    }
+
+    /// Each local grain's index in the single process's order (owned grains and ghosts).
+    pub(crate) fn order(&self) -> &[u64] {
+        &self.part.gidx
     }
 
     /// Every grain, in the single process's order, on every rank (a collective).

@@ -1,25 +1,32 @@
 //! A run of a scene ([`Run`]) on ranks: the steps distributed, the bookkeeping on every rank.
 //!
 //! The ranks step their grains between two bookkeeping steps (the measurements, the outflow, the
-//! reinsertion, the opening, the outputs: [`Run::quiet_steps`] says when), then gather the single
-//! process's world ([`Rank::gather_world`]), and every rank does the single process's bookkeeping
-//! on it ([`Run::book`]), with the same random draws; where it changed the grains (a reinsertion,
-//! the opening), the ranks continue from the changed world ([`Rank::redistribute`]). So a run on
-//! any number of ranks is the single process's run, outputs included, bit for bit.
+//! reinsertion, the opening, the outputs: [`Run::quiet_steps`] says when), then gather what that
+//! bookkeeping reads, and every rank does the single process's bookkeeping on it
+//! ([`Run::book_tallied`]), with the same random draws; where it changed the grains of a gathered
+//! world (the opening, a reinsertion at an output), the ranks continue from the changed world
+//! ([`Rank::redistribute`]). So a run on any number of ranks is the single process's run, outputs
+//! included, bit for bit.
 //!
-//! The cost of this first version: each rank holds the whole world besides its share. The steps
-//! whose bookkeeping reads only the grains (the outflow count, every 1e-4 s) gather the grains that
-//! crossed the counting plane since the last count, each rank its own in the single process's
-//! order ([`Rank::gather_crossings`]). An energy row (every 1e-3 s) gathers each rank's tally of
-//! its own grains ([`Run::tally`]: their two kinetic-energy terms, 16 B a grain, added on every
-//! rank in the single process's order, so the same sum bit for bit; whether a grain escaped; the
-//! contacts of their pair slots), unless the row opens the orifice or a grain escaped. The steps
-//! that read more gather the world (the opening, the reinsertions, the end, the outputs:
-//! [`Run::book_reads`]).
+//! What each bookkeeping step gathers ([`Run::book_reads`]): the steps whose bookkeeping reads
+//! only the grains that crossed the counting plane (the outflow count, every 1e-4 s) gather
+//! those, each rank its own in the single process's order ([`Rank::gather_crossings`]). An energy
+//! row (every 1e-3 s) gathers each rank's tally of its own grains ([`Run::tally`]: their two
+//! kinetic-energy terms, 16 B a grain, added on every rank in the single process's order, so the
+//! same sum bit for bit; whether a grain escaped; the contacts of their pair slots), unless the
+//! row opens the orifice or a grain escaped. A reinsertion (every 0.1 s) gathers the fallen grains
+//! (id, radius, index in the order) and the grains of the packing's top layers, deeper until
+//! every column height it reads is certain (`RankRun::plan_reinsertion`); every rank plans the
+//! same positions with the same draws and moves the grains it holds. The steps that read more
+//! gather the world: the opening, the end and the outputs (snapshots, frames, checkpoints).
+//!
+//! The cost left: each rank holds the whole world besides its share (given whole at the start,
+//! gathered at the outputs).
 
 use super::{Comm, Rank};
 use crate::Error;
-use crate::run::{Due, Reads, Run};
+use crate::Vec3;
+use crate::run::{Due, Run};
 use crate::scene::SceneLaw;
 
 /// A run of a scene on ranks.
@@ -30,6 +37,9 @@ pub struct RankRun<L: SceneLaw, C: Comm> {
     rank: Rank<L, C>,
     /// Bookkeeping steps so far that read an energy row's tally, and that gathered the world.
     tallies: (u64, u64),
+    /// Reinsertions planned from the ranks' grains, without the world, and those of them planned
+    /// from the packing's top layers alone.
+    reinsertions: (u64, u64),
 }
 
 impl<L: SceneLaw, C: Comm> RankRun<L, C> {
@@ -45,7 +55,7 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
             ));
         }
         let rank = Rank::new(run.world.clone(), comm)?;
-        Ok(RankRun { run, rank, tallies: (0, 0) })
+        Ok(RankRun { run, rank, tallies: (0, 0), reinsertions: (0, 0) })
     }
 
     /// True once the discharge is over.
@@ -63,39 +73,92 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         let w = &self.rank.world;
         (self.run.world.step_count, self.run.world.time) = (w.step_count, w.time);
         let reads = self.run.book_reads(w.step_count);
-        let crossings = |r: &Rank<L, C>, run: &Run<L>| r.gather_crossings(run.outflow.as_ref().expect("counting"));
-        let (crossed, mut measured) = match reads {
-            Reads::World => (None, None),
-            Reads::Grains => (Some(crossings(&self.rank, &self.run)), None),
-            Reads::Energy(grains) => {
-                let p = &w.particles;
-                let nl = &w.neighbours;
-                let own = self.rank.owned_range();
-                let pairs = &nl.pairs[nl.pair_start[own.start] as usize..nl.pair_start[own.end] as usize];
-                let mine = self.run.tally(p, own, pairs);
-                let tally = crate::run::Tally::join(self.rank.gather_all(&mine));
-                let crossed = grains.then(|| crossings(&self.rank, &self.run));
-                (crossed, Some(crate::run::Measured { tally, builds: nl.builds }))
-            }
-            Reads::Nothing => (None, None),
-        };
+        let gathered = !reads.world;
+        let crossed = (gathered && reads.crossings)
+            .then(|| self.rank.gather_crossings(self.run.outflow.as_ref().expect("counting")));
+        let mut measured = (gathered && reads.energy).then(|| {
+            let nl = &w.neighbours;
+            let own = self.rank.owned_range();
+            let pairs = &nl.pairs[nl.pair_start[own.start] as usize..nl.pair_start[own.end] as usize];
+            let mine = self.run.tally(&w.particles, own, pairs);
+            let tally = crate::run::Tally::join(self.rank.gather_all(&mine));
+            crate::run::Measured { tally, builds: nl.builds }
+        });
         // A row that opens the orifice, or that stops on an escaped grain, reads the world.
         let opens = measured
             .as_ref()
             .is_some_and(|m| m.tally.escaped || self.run.opens_with(m.tally.kinetic_energy(), m.tally.kinetic.len()));
-        if matches!(reads, Reads::World) || opens {
+        if reads.world || opens {
             self.run.world = self.rank.gather_world();
             measured = None;
             self.tallies.1 += 1;
         } else if measured.is_some() {
             self.tallies.0 += 1;
         }
+        let planned = (reads.reinsert && !reads.world).then(|| self.plan_reinsertion());
         let before = (self.run.reinserted, self.run.open_step);
-        let due = self.run.book_tallied(crossed, measured)?;
-        if (self.run.reinserted, self.run.open_step) != before {
+        let due = self.run.book_tallied(crossed, measured, planned.as_ref().map(|(plan, ..)| plan))?;
+        if let Some((plan, order, partial)) = planned {
+            self.move_reinserted(&plan, &order);
+            self.reinsertions.0 += 1;
+            self.reinsertions.1 += partial as u64;
+        } else if (self.run.reinserted, self.run.open_step) != before {
             self.rank.redistribute(self.run.world.clone())?;
         }
         Ok(due)
+    }
+
+    /// The reinsertion of this step planned from the ranks' grains (a collective), without the
+    /// world: the fallen grains of every rank in the single process's order, the largest radius
+    /// and the packing's highest grain, then the grains of the packing's top layers, deeper until
+    /// every column's height is certain ([`crate::scene::reinsert::place`]); the same plan on
+    /// every rank. Returns it with each fallen grain's index in the single process's order, and
+    /// whether the top layers sufficed (the packing below them was not read).
+    fn plan_reinsertion(&self) -> (crate::run::Reinsertion, Vec<u64>, bool) {
+        let (w, own) = (&self.rank.world, self.rank.owned_range());
+        let (p, order, c) = (&w.particles, self.rank.order(), &self.run.container);
+        let plane = c.z_orifice - self.run.scene.reinsert_below();
+        let fallen: Vec<(u64, u32, f64)> =
+            own.clone().filter(|&i| p.position[i].z < plane).map(|i| (order[i], p.id[i], p.radius[i])).collect();
+        let r_max = own.clone().map(|i| p.radius[i]).fold(0.0, f64::max);
+        let top = own.clone().map(|i| p.position[i].z).fold(c.z_orifice, f64::max);
+        let all = self.rank.gather_all(&(fallen, r_max, top));
+        let r_max = all.iter().map(|a| a.1).fold(0.0, f64::max);
+        let top = all.iter().map(|a| a.2).fold(c.z_orifice, f64::max);
+        let mut fallen: Vec<(u64, u32, f64)> = all.into_iter().flat_map(|a| a.0).collect();
+        fallen.sort_unstable_by_key(|f| f.0);
+        let ids: Vec<(u32, f64)> = fallen.iter().map(|&(_, id, r)| (id, r)).collect();
+        // Four diameters of the packing at first, four times deeper at each retry, all of it
+        // once the cut reaches the orifice.
+        let mut depth = 8.0 * r_max;
+        loop {
+            let cut = top - depth;
+            let (above, complete) = if cut <= c.z_orifice { (c.z_orifice, f64::NEG_INFINITY) } else { (cut, cut) };
+            let tops = crate::scene::reinsert::tops(p, own.clone(), above);
+            let tops: crate::scene::reinsert::Tops = self.rank.gather_all(&tops).concat();
+            if let Some(plan) = self.run.plan_reinsertion(&ids, &tops, r_max, complete) {
+                return (plan, fallen.iter().map(|f| f.0).collect(), complete > f64::NEG_INFINITY);
+            }
+            depth *= 4.0;
+        }
+    }
+
+    /// Move the grains of `plan` that this rank holds (owned or ghosts), each fallen grain's index
+    /// in the single process's order in `order`, and forget their contacts: the list is stale, so
+    /// every rank rebuilds it at the next step, which takes each grain to its new owner.
+    fn move_reinserted(&mut self, plan: &crate::run::Reinsertion, order: &[u64]) {
+        let at: std::collections::HashMap<u64, Vec3> =
+            order.iter().zip(&plan.places).filter_map(|(&g, &(_, place))| place.map(|x| (g, x))).collect();
+        if at.is_empty() {
+            return;
+        }
+        let held: Vec<(usize, Vec3)> =
+            self.rank.order().iter().enumerate().filter_map(|(k, g)| at.get(g).map(|&x| (k, x))).collect();
+        let w = &mut self.rank.world;
+        for (k, x) in held {
+            crate::scene::reinsert::reset(&mut w.particles, k, x, w.gravity);
+            w.forget_grain(k);
+        }
     }
 
     /// The run with the world its ranks hold now (a collective: every rank calls it), for a
@@ -140,6 +203,12 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
     /// rank's grains' energy terms, 16 B a grain, and counts), and steps that gathered the world.
     pub fn gathers(&self) -> (u64, u64) {
         self.tallies
+    }
+
+    /// Reinsertions so far planned from the ranks' grains (not the world), and those of them
+    /// planned from the packing's top layers alone.
+    pub fn reinsertions(&self) -> (u64, u64) {
+        self.reinsertions
     }
 
     /// The rank stepping this run's grains.

@@ -280,9 +280,15 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
             while !run.finished() {
                 run.steps(u64::MAX).expect("the hopper runs on ranks");
             }
-            (run.gathers(), run.run)
+            ((run.gathers(), run.reinsertions()), run.run)
         });
-        let ((tallied, gathered), end) = (ends[0].0, &ends[0].1);
+        let (((tallied, gathered), (planned, partial)), end) = (ends[0].0, &ends[0].1);
+        // Every reinsertion but those at an output was planned from the ranks' grains, most of
+        // them from the packing's top layers.
+        assert!(
+            planned > 0 && 2 * partial > planned,
+            "{size} ranks: {planned} reinsertions planned without the world, {partial} from the top layers"
+        );
         // Most energy rows were summed from the ranks' tallies, not from a gathered world.
         assert!(
             tallied > 0 && tallied + gathered >= end.energy.len() as u64 && gathered < end.energy.len() as u64,
@@ -309,7 +315,7 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
 /// ([`Rank::gather_crossings`]) counted other grains, or in another order, than the single process.
 #[test]
 fn a_run_on_ranks_checkpointed_between_bookkeeping_steps_resumes_with_the_same_bits() {
-    use crate::run::{Phase, Reads};
+    use crate::run::Phase;
     let fresh = small_hopper;
     let single = small_hopper_to_the_end();
     let bytes = Threads::run(2, 1, |comm| {
@@ -319,7 +325,7 @@ fn a_run_on_ranks_checkpointed_between_bookkeeping_steps_resumes_with_the_same_b
             let (r, s) = (&run.run, run.run.world.step_count);
             assert!(!r.finished(), "the discharge ended before a step that gathered no world");
             let counted = r.outflow.as_ref().map_or(0, |o| o.total());
-            if r.phase == Phase::Discharging && counted > 10 && !matches!(r.book_reads(s), Reads::World) {
+            if r.phase == Phase::Discharging && counted > 10 && !r.book_reads(s).world {
                 break;
             }
         }
