@@ -74,13 +74,13 @@ pub struct Due {
 /// every flag is false.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Reads {
-    /// The whole world: grains, list and the forces of its slots (an output, the end); the
-    /// other flags are then false.
+    /// The whole world, for an output or the end (a checkpoint): grains, list and the forces of
+    /// its slots, as they are after the bookkeeping.
     pub world: bool,
     /// The outflow count's grains: those that crossed its plane.
     pub crossings: bool,
-    /// An energy row's sums over the grains ([`Tally`]); the whole world instead if the row opens
-    /// the orifice ([`Run::opens_with`]).
+    /// An energy row's sums over the grains ([`Tally`]), and what the opening reads if the row
+    /// opens the orifice ([`Run::opens_with`], [`Opening`]).
     pub energy: bool,
     /// A reinsertion's grains: the fallen ones and the top of the packing ([`Run::plan_reinsertion`]).
     pub reinsert: bool,
@@ -96,16 +96,35 @@ pub(crate) struct Tally {
     pub escaped: bool,
     /// Grain-grain contacts of these grains' pair slots.
     pub contacts: usize,
+    /// The highest centre of these grains (m; −∞: none), for a row that opens the orifice.
+    pub top: f64,
+    /// One more than their largest id (0: none).
+    pub ids: usize,
+}
+
+/// What the opening reads of the grains ([`Run::open`]): the highest centre (m), one more than the
+/// largest id, and the volumes (m³) of the grains in the slab of the packing fraction
+/// ([`Run::opening_slab`]), in the order. A distributed run gathers it instead of the world.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Opening {
+    /// The highest centre, and at least the orifice's height (m).
+    pub top: f64,
+    /// One more than the largest grain id.
+    pub ids: usize,
+    /// The volumes of the grains in the slab (m³), in the order.
+    pub volumes: Vec<f64>,
 }
 
 impl Tally {
     /// The tallies of several parts of the grains, in their order, as one.
     pub fn join(parts: Vec<Tally>) -> Tally {
-        let mut all = Tally::default();
+        let mut all = Tally { top: f64::NEG_INFINITY, ..Tally::default() };
         for t in parts {
             all.kinetic.extend(t.kinetic);
             all.escaped |= t.escaped;
             all.contacts += t.contacts;
+            all.top = all.top.max(t.top);
+            all.ids = all.ids.max(t.ids);
         }
         all
     }
@@ -125,6 +144,22 @@ pub(crate) struct Reinsertion {
     pub places: Vec<(u32, Option<Vec3>)>,
     /// The run's random generator after the draws.
     rng: ChaCha8Rng,
+}
+
+/// What a distributed run gathers of the grains for a step's bookkeeping instead of the world
+/// ([`Run::book_tallied`]); what is none is read from the world.
+#[derive(Debug, Default)]
+pub(crate) struct Gathered {
+    /// The outflow count's grains (id, mass in kg), in the order: [`OutflowCounter::crossings`] of
+    /// every rank ([`Reads::crossings`]).
+    pub crossed: Option<Vec<(u32, f64)>>,
+    /// An energy row's sums: every rank's tally, joined ([`Tally::join`]), and the list's build
+    /// count ([`Reads::energy`]).
+    pub measured: Option<Measured>,
+    /// The reinsertion ([`Run::plan_reinsertion`]; the caller moves its grains: [`Reads::reinsert`]).
+    pub planned: Option<Reinsertion>,
+    /// What the opening reads, when a tallied row opens the orifice ([`Run::opens_with`]).
+    pub opening: Option<Opening>,
 }
 
 /// Intervals in steps (0: never).
@@ -318,7 +353,7 @@ impl<L: SceneLaw> Run<L> {
     /// the reinsertion, the end and the outputs due at this step (nothing at a quiet step). A
     /// distributed run ([`crate::distributed::RankRun`]) does it on the world its ranks gather.
     pub(crate) fn book(&mut self) -> Result<Due, Error> {
-        self.book_tallied(None, None, None)
+        self.book_tallied(&Gathered::default())
     }
 
     /// Whether an energy row of kinetic energy `ke` (J) over `grains` grains at this step opens
@@ -338,31 +373,24 @@ impl<L: SceneLaw> Run<L> {
         let base = self.scene.base_radius(&self.container);
         let escaped = range.clone().any(|i| self.container.escaped(&p.position[i], p.radius[i], base).is_some());
         let contacts = crate::world::overlapping_pairs(p, pairs);
-        Tally { kinetic: range.map(|i| p.kinetic_terms(i)).collect(), escaped, contacts }
+        let top = range.clone().map(|i| p.position[i].z).fold(f64::NEG_INFINITY, f64::max);
+        let ids = range.clone().map(|i| p.id[i] as usize + 1).max().unwrap_or(0);
+        Tally { kinetic: range.map(|i| p.kinetic_terms(i)).collect(), escaped, contacts, top, ids }
     }
 
-    /// [`Run::book`], given what a distributed run gathered instead of the world: the outflow
-    /// count's grains as `crossed` (id, mass in kg, in the order: [`OutflowCounter::crossings`] of
-    /// every rank: [`Reads::crossings`]), an energy row's sums as `tally` (every rank's, joined:
-    /// [`Tally::join`], and the list's build count; not for a row that opens the orifice,
-    /// [`Run::opens_with`], which reads the world), and a reinsertion as `planned`
-    /// ([`Run::plan_reinsertion`], which the caller applies to its grains: [`Reads::reinsert`]).
-    pub(crate) fn book_tallied(
-        &mut self,
-        crossed: Option<Vec<(u32, f64)>>,
-        tally: Option<Measured>,
-        planned: Option<&Reinsertion>,
-    ) -> Result<Due, Error> {
+    /// [`Run::book`], given what a distributed run gathered of the grains instead of the world
+    /// ([`Gathered`]; what is none is read from the world).
+    pub(crate) fn book_tallied(&mut self, gathered: &Gathered) -> Result<Due, Error> {
+        let Gathered { crossed, measured, planned, opening } = gathered;
         let mut due = Due::default();
         let s = self.world.step_count;
         let t = self.world.time;
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
         if hits(self.every.energy) {
-            let tallied = tally.is_some();
-            let (ke, contacts, builds, grains) = match tally {
+            let (ke, contacts, builds, grains) = match measured {
                 Some(Measured { tally, builds }) => {
                     debug_assert!(!tally.escaped, "a row with an escaped grain reads the world");
-                    (tally.kinetic_energy(), tally.contacts, builds, tally.kinetic.len())
+                    (tally.kinetic_energy(), tally.contacts, *builds, tally.kinetic.len())
                 }
                 None => {
                     self.check_contained()?;
@@ -372,8 +400,11 @@ impl<L: SceneLaw> Run<L> {
             };
             self.energy.push(EnergyRow { time: t, kinetic_energy: ke, contacts, builds, grains, phase: self.phase });
             if self.opens_with(ke, grains) {
-                debug_assert!(!tallied, "a row that opens the orifice reads the world, not a tally");
-                self.open()?;
+                debug_assert!(measured.is_none() || opening.is_some(), "a tallied row that opens reads the opening");
+                match opening {
+                    Some(o) => self.open_with(o)?,
+                    None => self.open()?,
+                }
                 due.opened = true;
             }
         }
@@ -382,7 +413,7 @@ impl<L: SceneLaw> Run<L> {
             let since = s - open;
             if hits(self.every.observe) || since.is_multiple_of(self.every.reinsert) {
                 let counter = self.outflow.as_mut().expect("counter");
-                match &crossed {
+                match crossed {
                     Some(c) => counter.record(c, t),
                     None => counter.observe(&self.world.particles, t),
                 }
@@ -413,20 +444,15 @@ impl<L: SceneLaw> Run<L> {
 
     /// What [`Run::book`] at step `s` (the world's step count once the steps are done) reads of
     /// the grains ([`Reads`]): the outflow count's grains, an energy row's sums, a reinsertion's
-    /// grains (the fallen ones and the packing's top), or the whole world (the opening, the end, an
-    /// output). A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
+    /// grains (the fallen ones and the packing's top), and whether an output or the end writes the
+    /// whole world. A distributed run gathers no more than this ([`crate::distributed::RankRun`]).
     pub(crate) fn book_reads(&self, s: u64) -> Reads {
         let hits = |every: u64| every > 0 && s.is_multiple_of(every);
         let e = &self.every;
-        let mut reads = Reads::default();
-        if hits(e.snapshot) || hits(e.vtk) || hits(e.checkpoint) {
-            return Reads { world: true, ..reads };
-        }
+        let mut reads = Reads { world: hits(e.snapshot) || hits(e.vtk) || hits(e.checkpoint), ..Reads::default() };
         if self.phase == Phase::Discharging {
             let since = s - self.open_step.expect("open step is set when discharging");
-            if since as f64 * self.world.dt >= self.scene.discharge.duration - 1e-12 {
-                return Reads { world: true, ..reads };
-            }
+            reads.world |= since as f64 * self.world.dt >= self.scene.discharge.duration - 1e-12;
             reads.reinsert = self.reinserts_at(s);
             reads.crossings = hits(e.observe) || since.is_multiple_of(e.reinsert);
         }
@@ -477,27 +503,44 @@ impl<L: SceneLaw> Run<L> {
 
     /// Open the orifice: measure the packing, start counting.
     fn open(&mut self) -> Result<(), Error> {
-        let c = &self.container;
         let p = &self.world.particles;
-        let r = self.scene.grains.radius;
-        let top = p.position.iter().map(|x| x.z).fold(c.z_orifice, f64::max);
-        self.packing_fraction =
-            discharge::packing_fraction(p, self.scene.grains.density, c.z_orifice + 4.0 * r, top - 4.0 * r, |z| {
-                c.radius_at(z)
-            });
+        let top = p.position.iter().map(|x| x.z).fold(self.container.z_orifice, f64::max);
         let ids = p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+        let (low, high) = self.opening_slab(top);
+        let volumes = discharge::slab_volumes(p, 0..p.len(), self.scene.grains.density, low, high).collect();
+        self.open_with(&Opening { top, ids, volumes })
+    }
+
+    /// The heights (m) between which the opening measures the packing fraction, the highest
+    /// grain's centre at `top` (m): from four radii above the orifice to four below `top`.
+    pub(crate) fn opening_slab(&self, top: f64) -> (f64, f64) {
+        let r = self.scene.grains.radius;
+        (self.container.z_orifice + 4.0 * r, top - 4.0 * r)
+    }
+
+    /// [`Run::open`] from what it reads of the grains (`opening`): the packing fraction, the
+    /// outflow count, the wall that held the grains taken away ([`Run::held_by`]).
+    fn open_with(&mut self, opening: &Opening) -> Result<(), Error> {
+        let c = &self.container;
+        let (low, high) = self.opening_slab(opening.top);
+        self.packing_fraction =
+            discharge::packing_fraction_of(opening.volumes.iter().copied(), low, high, |z| c.radius_at(z));
         self.outflow = Some(OutflowCounter::new(
             c.z_orifice - self.scene.reinsert_below(),
             self.world.time,
             self.scene.discharge.rate_bin,
-            ids,
+            opening.ids,
         ));
-        // A hopper or silo opens its orifice; a pile lifts its cylinder off the column.
-        let held_by = if self.container.kind == crate::scene::GeometryKind::Pile { "cylinder" } else { "plate" };
-        self.world.set_wall_enabled(held_by, false)?;
+        self.world.set_wall_enabled(self.held_by(), false)?;
         self.open_step = Some(self.world.step_count);
         self.phase = if self.scene.discharge.duration > 0.0 { Phase::Discharging } else { Phase::Done };
         Ok(())
+    }
+
+    /// The wall the opening takes away: a hopper or silo opens its orifice (the plate); a pile
+    /// lifts its cylinder off the column.
+    pub(crate) fn held_by(&self) -> &'static str {
+        if self.container.kind == crate::scene::GeometryKind::Pile { "cylinder" } else { "plate" }
     }
 
     /// Reinsert (or, without reinsertion, remove) the grains below the counting plane.

@@ -353,7 +353,7 @@ fn drive<L: SceneLaw, D: Driven<L>>(
                     Phase::Discharging => format!(
                         "t = {:.4} s: orifice opened (kinetic energy {:.3e} J, packing fraction {})\n",
                         run.world.time,
-                        run.world.particles.kinetic_energy(),
+                        run.energy.last().map_or(f64::NAN, |e| e.kinetic_energy),
                         run.packing_fraction.map_or("n/a".into(), |p| format!("{p:.3}"))
                     ),
                     _ => format!("t = {:.4} s: discharge over\n", run.world.time),

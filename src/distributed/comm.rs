@@ -54,6 +54,20 @@ pub(super) fn gather_all<T: serde::Serialize + serde::de::DeserializeOwned>(comm
     comm.allgather(encode(value)).iter().map(|b| decode(b)).collect()
 }
 
+/// Every rank's value, in rank order, on rank `root` alone (none on the others, which send theirs
+/// and hold nothing more; a collective).
+pub(super) fn gather_to<T: serde::Serialize + serde::de::DeserializeOwned>(
+    comm: &impl Comm,
+    root: usize,
+    value: &T,
+) -> Option<Vec<T>> {
+    if comm.rank() != root {
+        comm.send(root, encode(value));
+        return None;
+    }
+    Some((0..comm.size()).map(|q| if q == root { decode(&encode(value)) } else { decode(&comm.recv(q)) }).collect())
+}
+
 /// The ranks of one process, each on its own thread, joined by channels: the reference the MPI
 /// ranks are tested against, and what `sablier` uses without MPI.
 pub struct Threads {

@@ -33,13 +33,13 @@
 //! process, bit for bit.
 //!
 //! A world that has run continues on any number of ranks with its list (`restart`), and
-//! [`Rank::gather_world`] gives the single process's world back (what a checkpoint writes). A
-//! scene's run ([`RankRun`]) steps on the ranks and does its bookkeeping on the world they gather.
+//! [`Rank::gather_world`] gives the single process's world back (what a checkpoint writes;
+//! [`Rank::gather_world_to`] on one rank). A scene's run ([`RankRun`]) steps on the ranks and
+//! does its bookkeeping on what they gather of the grains.
 //!
 //! Limits today: spheres (no clumps); the reinsertion of fallen grains (not their removal); the
-//! grains given whole to every rank at the start, and the whole world held by each for the run's
-//! outputs (the reinsertion and the measurements gather only what they read: [`RankRun`]); slabs
-//! along z only, so at most one rank per cell layer. Each step's ghosts go
+//! grains given whole to every rank at the start and gathered by every rank at the opening, then
+//! held whole by rank 0 alone, for the outputs ([`RankRun`]); slabs along z only, so at most one rank per cell layer. Each step's ghosts go
 //! between neighbours only; a rebuild's migration is an all-to-all (a recut may move a grain to
 //! any rank).
 
@@ -57,7 +57,7 @@ pub use run::RankRun;
 use crate::contact::{ContactLaw, TangentialHistory};
 use crate::neighbour::{Carried, Global, GridFrame};
 use crate::{Error, Particles, Vec3, World};
-use comm::{decode, encode, gather_all};
+use comm::{decode, encode, gather_all, gather_to};
 use motion::{motion_len, read_motion, write_motion};
 use serde::{Deserialize, Serialize};
 use slabs::{Scan, local_slabs, scan};

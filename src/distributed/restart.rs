@@ -163,6 +163,17 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
     /// checkpoint of the single process holds, so it restarts on any number of ranks
     /// ([`Rank::new`]) or on one process.
     pub fn gather_world(&self) -> World<L> {
+        self.assemble(gather_all(&self.part.comm, &self.share()))
+    }
+
+    /// [`Rank::gather_world`] on rank `root` alone (none on the others, which hold no more than
+    /// their share; a collective): what the outputs of a distributed run write.
+    pub fn gather_world_to(&self, root: usize) -> Option<World<L>> {
+        gather_to(&self.part.comm, root, &self.share()).map(|all| self.assemble(all))
+    }
+
+    /// This rank's share of the single process's world: its owned grains and their slots.
+    fn share(&self) -> (Slots, Particles) {
         let p = &self.world.particles;
         let nl = &self.world.neighbours;
         let own = self.part.owned.clone();
@@ -173,7 +184,7 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
         let slice =
             |v: &[TangentialHistory], a: usize, b: usize| if v.is_empty() { Vec::new() } else { v[a..b].to_vec() };
         let slice3 = |v: &[Vec3], a: usize, b: usize| if v.is_empty() { Vec::new() } else { v[a..b].to_vec() };
-        let mine = Slots {
+        let slots = Slots {
             pairs: nl.pairs[a..b].iter().map(|&[i, j]| [g(i), g(j)]).collect(),
             pair_history: slice(&nl.pair_history, a, b),
             pair_rolling: slice3(&nl.pair_rolling, a, b),
@@ -185,9 +196,15 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
             wall_forces: self.world.wall_slot_forces().get(wa..wb).map_or(Vec::new(), |f| f.to_vec()),
             pair_forces: self.world.pair_slot_forces().get(a..b).map_or(Vec::new(), |f| f.to_vec()),
         };
-        let all: Vec<Slots> = gather_all(&self.part.comm, &mine);
+        (slots, self.owned())
+    }
+
+    /// The single process's world from every rank's share, in rank order.
+    fn assemble(&self, all: Vec<(Slots, Particles)>) -> World<L> {
+        let nl = &self.world.neighbours;
         let mut list = nl.settings();
-        for s in &all {
+        let mut grains = Particles::new(self.world.particles.orientation.is_some());
+        for (s, p) in &all {
             list.pairs.extend_from_slice(&s.pairs);
             list.pair_history.extend_from_slice(&s.pair_history);
             list.pair_rolling.extend_from_slice(&s.pair_rolling);
@@ -195,20 +212,21 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
             list.wall_history.extend_from_slice(&s.wall_history);
             list.wall_rolling.extend_from_slice(&s.wall_rolling);
             list.reference.extend_from_slice(&s.reference);
+            grains.append(p);
         }
         let n = list.reference.len();
-        if all.iter().all(|s| s.reach.len() == s.reference.len()) {
-            list.set_reach(all.iter().flat_map(|s| s.reach.iter().copied()).collect());
+        if all.iter().all(|(s, _)| s.reach.len() == s.reference.len()) {
+            list.set_reach(all.iter().flat_map(|(s, _)| s.reach.iter().copied()).collect());
         }
         list.wall_start = first_slots(&list.wall_pairs, n);
         list.ensure_pair_start(n);
         list.ensure_slabs(n);
-        let mut world = self.world.clone();
-        world.particles = self.gather_grains();
+        let mut world = self.world.without_grains();
+        world.particles = grains;
         world.neighbours = list;
         world.restore_scratch();
-        let wall_forces: Vec<Vec3> = all.iter().flat_map(|s| s.wall_forces.iter().copied()).collect();
-        let pair_forces: Vec<Vec3> = all.iter().flat_map(|s| s.pair_forces.iter().copied()).collect();
+        let wall_forces: Vec<Vec3> = all.iter().flat_map(|(s, _)| s.wall_forces.iter().copied()).collect();
+        let pair_forces: Vec<Vec3> = all.iter().flat_map(|(s, _)| s.pair_forces.iter().copied()).collect();
         world.set_slot_forces(&wall_forces, &pair_forces);
         world
     }

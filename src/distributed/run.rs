@@ -2,37 +2,43 @@
 //!
 //! The ranks step their grains between two bookkeeping steps (the measurements, the outflow, the
 //! reinsertion, the opening, the outputs: [`Run::quiet_steps`] says when), then gather what that
-//! bookkeeping reads, and every rank does the single process's bookkeeping on it
-//! ([`Run::book_tallied`]), with the same random draws; where it changed the grains of a gathered
-//! world (the opening, a reinsertion at an output), the ranks continue from the changed world
-//! ([`Rank::redistribute`]). So a run on any number of ranks is the single process's run, outputs
-//! included, bit for bit.
+//! bookkeeping reads of the grains ([`Run::book_reads`], [`Gathered`]), and every rank does the
+//! single process's bookkeeping on it ([`Run::book_tallied`]), with the same random draws, and
+//! applies what it changed to the grains it holds. So a run on any number of ranks is the single
+//! process's run, outputs included, bit for bit.
 //!
-//! What each bookkeeping step gathers ([`Run::book_reads`]): the steps whose bookkeeping reads
-//! only the grains that crossed the counting plane (the outflow count, every 1e-4 s) gather
-//! those, each rank its own in the single process's order ([`Rank::gather_crossings`]). An energy
-//! row (every 1e-3 s) gathers each rank's tally of its own grains ([`Run::tally`]: their two
-//! kinetic-energy terms, 16 B a grain, added on every rank in the single process's order, so the
-//! same sum bit for bit; whether a grain escaped; the contacts of their pair slots), unless the
-//! row opens the orifice or a grain escaped. A reinsertion (every 0.1 s) gathers the fallen grains
-//! (id, radius, index in the order) and the grains of the packing's top layers, deeper until
-//! every column height it reads is certain (`RankRun::plan_reinsertion`); every rank plans the
-//! same positions with the same draws and moves the grains it holds. The steps that read more
-//! gather the world: the opening, the end and the outputs (snapshots, frames, checkpoints).
+//! What each bookkeeping step gathers:
+//! - an outflow count (every 1e-4 s): the grains that crossed the counting plane since the last
+//!   count, each rank its own in the single process's order ([`Rank::gather_crossings`]);
+//! - an energy row (every 1e-3 s): each rank's tally of its own grains ([`Run::tally`]: their two
+//!   kinetic-energy terms, 16 B a grain, added on every rank in the single process's order, so
+//!   the same sum bit for bit; whether a grain escaped; the contacts of their pair slots; the
+//!   highest centre and the largest id);
+//! - the opening (once): the volumes of the grains in the slab of the packing fraction, in the
+//!   order ([`Opening`]); every rank takes the plate away from its world;
+//! - a reinsertion (every 0.1 s): the fallen grains (id, radius, index in the order) and the
+//!   grains of the packing's top layers, deeper until every column height it reads is certain
+//!   (`RankRun::plan_reinsertion`); every rank plans the same positions with the same draws and
+//!   moves the grains it holds;
+//! - an output (snapshots, frames, checkpoints, the end): the world after the bookkeeping, on
+//!   rank 0 alone ([`Rank::gather_world_to`]), which writes it;
+//! - a grain out of the container: the world, on every rank, to fail with the grain named.
 //!
-//! The cost left: each rank holds the whole world besides its share (given whole at the start,
-//! gathered at the outputs).
+//! Every rank is given the whole run at the start (or its checkpoint); from then on rank 0 alone
+//! holds the world (gathered at the outputs), and the others hold their share of the grains and
+//! no more ([`RankRun::run`]).
 
 use super::{Comm, Rank};
 use crate::Error;
 use crate::Vec3;
-use crate::run::{Due, Run};
-use crate::scene::SceneLaw;
+use crate::run::{Due, Gathered, Measured, Opening, Run, Tally};
+use crate::scene::{SceneLaw, resources};
 
 /// A run of a scene on ranks.
 pub struct RankRun<L: SceneLaw, C: Comm> {
-    /// The run's bookkeeping on this rank, with the world gathered at the last bookkeeping step
-    /// that read it (what its outputs and its checkpoint write; [`RankRun::gathered`] between two).
+    /// The run's bookkeeping on this rank. On rank 0 (the lead), with the world gathered at the
+    /// last output (what its outputs and its checkpoint write; [`RankRun::gathered`] between two);
+    /// on the others, with the world's settings and clock but none of its grains.
     pub run: Run<L>,
     rank: Rank<L, C>,
     /// Bookkeeping steps so far that read an energy row's tally, and that gathered the world.
@@ -46,7 +52,7 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
     /// `run` (given whole to every rank, at its start or restored from a checkpoint) on the ranks
     /// of `comm`. Needs the reinsertion of fallen grains (the removal without it is not
     /// distributed yet) and spheres.
-    pub fn new(run: Run<L>, comm: C) -> Result<Self, Error> {
+    pub fn new(mut run: Run<L>, comm: C) -> Result<Self, Error> {
         if !run.scene.discharge.reinsert {
             return Err(Error::invalid(
                 "discharge.reinsert",
@@ -54,7 +60,15 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
                 "true in a distributed run (the removal of fallen grains is not distributed yet)",
             ));
         }
-        let rank = Rank::new(run.world.clone(), comm)?;
+        // Rank 0 keeps the world it was given (what its outputs know until the first gather);
+        // the others give theirs to their rank, which keeps its share of it.
+        let world = if comm.rank() == 0 {
+            run.world.clone()
+        } else {
+            let husk = run.world.without_grains();
+            std::mem::replace(&mut run.world, husk)
+        };
+        let rank = Rank::new(world, comm)?;
         Ok(RankRun { run, rank, tallies: (0, 0), reinsertions: (0, 0) })
     }
 
@@ -73,39 +87,67 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         let w = &self.rank.world;
         (self.run.world.step_count, self.run.world.time) = (w.step_count, w.time);
         let reads = self.run.book_reads(w.step_count);
-        let gathered = !reads.world;
-        let crossed = (gathered && reads.crossings)
-            .then(|| self.rank.gather_crossings(self.run.outflow.as_ref().expect("counting")));
-        let mut measured = (gathered && reads.energy).then(|| {
+        let mut gathered = Gathered {
+            crossed: reads.crossings.then(|| self.rank.gather_crossings(self.run.outflow.as_ref().expect("counting"))),
+            ..Gathered::default()
+        };
+        if reads.energy {
             let nl = &w.neighbours;
             let own = self.rank.owned_range();
             let pairs = &nl.pairs[nl.pair_start[own.start] as usize..nl.pair_start[own.end] as usize];
             let mine = self.run.tally(&w.particles, own, pairs);
-            let tally = crate::run::Tally::join(self.rank.gather_all(&mine));
-            crate::run::Measured { tally, builds: nl.builds }
-        });
-        // A row that opens the orifice, or that stops on an escaped grain, reads the world.
-        let opens = measured
-            .as_ref()
-            .is_some_and(|m| m.tally.escaped || self.run.opens_with(m.tally.kinetic_energy(), m.tally.kinetic.len()));
-        if reads.world || opens {
-            self.run.world = self.rank.gather_world();
-            measured = None;
-            self.tallies.1 += 1;
-        } else if measured.is_some() {
-            self.tallies.0 += 1;
+            let tally = Tally::join(self.rank.gather_all(&mine));
+            if tally.escaped {
+                // To fail with the grain named: every rank gathers the world, whose check names it.
+                self.run.world = self.rank.gather_world();
+                self.tallies.1 += 1;
+            } else {
+                if self.run.opens_with(tally.kinetic_energy(), tally.kinetic.len()) {
+                    gathered.opening = Some(self.opening(tally.top, tally.ids));
+                }
+                gathered.measured = Some(Measured { tally, builds: nl.builds });
+                self.tallies.0 += 1;
+            }
         }
-        let planned = (reads.reinsert && !reads.world).then(|| self.plan_reinsertion());
-        let before = (self.run.reinserted, self.run.open_step);
-        let due = self.run.book_tallied(crossed, measured, planned.as_ref().map(|(plan, ..)| plan))?;
-        if let Some((plan, order, partial)) = planned {
-            self.move_reinserted(&plan, &order);
+        let order = reads.reinsert.then(|| {
+            let (plan, order, partial) = self.plan_reinsertion();
+            gathered.planned = Some(plan);
             self.reinsertions.0 += 1;
             self.reinsertions.1 += partial as u64;
-        } else if (self.run.reinserted, self.run.open_step) != before {
-            self.rank.redistribute(self.run.world.clone())?;
+            order
+        });
+        let opened = self.run.open_step;
+        let due = self.run.book_tallied(&gathered)?;
+        if let (Some(plan), Some(order)) = (&gathered.planned, order) {
+            self.move_reinserted(plan, &order);
+        }
+        if self.run.open_step != opened {
+            self.rank.world.set_wall_enabled(self.run.held_by(), false)?;
+        }
+        if reads.world {
+            self.gather_to_lead();
         }
         Ok(due)
+    }
+
+    /// What the opening reads of the ranks' grains (a collective): the highest centre (`top`, m,
+    /// the ranks' tallies' largest) and the id count (`ids`), and every rank's volumes of its
+    /// grains in the slab of the packing fraction, joined in the order.
+    fn opening(&self, top: f64, ids: usize) -> Opening {
+        let top = top.max(self.run.container.z_orifice);
+        let (low, high) = self.run.opening_slab(top);
+        let (p, own) = (&self.rank.world.particles, self.rank.owned_range());
+        let mine: Vec<f64> =
+            crate::measure::discharge::slab_volumes(p, own, self.run.scene.grains.density, low, high).collect();
+        Opening { top, ids, volumes: self.rank.gather_all(&mine).concat() }
+    }
+
+    /// The world as the ranks hold it now, on rank 0 (the lead, which writes the outputs); the
+    /// other ranks keep its settings and clock only (a collective).
+    fn gather_to_lead(&mut self) {
+        if let Some(world) = self.rank.gather_world_to(0) {
+            self.run.world = world;
+        }
     }
 
     /// The reinsertion of this step planned from the ranks' grains (a collective), without the
@@ -161,26 +203,30 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         }
     }
 
-    /// The run with the world its ranks hold now (a collective: every rank calls it), for a
-    /// checkpoint between two bookkeeping steps that gathered the world (an interruption): between
-    /// those, [`RankRun::run`]'s world is the one of the last such step.
+    /// The run with the world its ranks hold now, on rank 0 (a collective; the other ranks' run
+    /// has no grains), for a checkpoint between two bookkeeping steps that gathered the world (an
+    /// interruption): between those, [`RankRun::run`]'s world is the one of the last such step
+    /// on rank 0, and on the others the settings and clock alone.
     pub fn gathered(&mut self) -> &Run<L> {
-        let w = self.rank.gather_world();
-        self.run.world = w;
+        self.gather_to_lead();
         &self.run
     }
 
-    /// The tables of the ranks (a collective): `ranks.csv`, each rank's time split (s), bytes sent
-    /// and grains owned at the end; `balance.csv`, each rebuild's cut with the imbalance of grains
-    /// after it and of the work before it.
+    /// The tables of the ranks (a collective): `ranks.csv`, each rank's time split (s), bytes sent,
+    /// grains owned at the end and its process's resident memory now and at its peak (bytes;
+    /// thread ranks share one process, and so the figures); `balance.csv`, each rebuild's cut with
+    /// the imbalance of grains after it and of the work before it.
     pub fn tables(&self) -> (String, String) {
         let mut ranks = String::from(
             "rank,grains_owned,steps,rebuilds,compute_s,wait_s,halo_s,rebuild_s,halo_bytes_per_step,\
-             migrated_bytes_per_rebuild,mean_grain_imbalance\n",
+             migrated_bytes_per_rebuild,mean_grain_imbalance,resident_bytes,peak_resident_bytes\n",
         );
-        for (r, (c, owned)) in self.rank.gather_costs().iter().enumerate() {
+        let memory = |m: Option<u64>| m.map_or(f64::NAN, |b| b as f64);
+        let mine = (memory(resources::resident_memory()), memory(resources::peak_memory()));
+        let memories = self.rank.gather_all(&mine);
+        for (r, ((c, owned), (resident, peak))) in self.rank.gather_costs().iter().zip(memories).enumerate() {
             ranks += &format!(
-                "{r},{owned},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+                "{r},{owned},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{resident:.6e},{peak:.6e}\n",
                 c.steps,
                 c.rebuilds,
                 c.compute,
@@ -199,8 +245,9 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         (ranks, balance)
     }
 
-    /// Bookkeeping steps so far whose energy row read only its tally ([`Reads::Energy`]: each
-    /// rank's grains' energy terms, 16 B a grain, and counts), and steps that gathered the world.
+    /// Bookkeeping steps so far whose energy row read the ranks' tallies ([`Run::tally`]: each
+    /// rank's grains' energy terms, 16 B a grain, and counts), and those that gathered the world on
+    /// every rank instead (a grain out of the container).
     pub fn gathers(&self) -> (u64, u64) {
         self.tallies
     }

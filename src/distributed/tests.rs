@@ -265,8 +265,9 @@ fn small_hopper_to_the_end() -> Run<ThesisContact> {
 /// and 3 ranks ends with the single process's grains, list and history, outflow counts, energy
 /// rows and reinsertions, bit for bit, its energy rows summed from the ranks' tallies. Fails when a
 /// reinsertion or the opening reaches the ranks differently (they must continue from the changed
-/// world), a bookkeeping step reads a world the ranks gathered wrong, or a tally sums the
-/// kinetic energy or counts the contacts otherwise than the single process.
+/// world), a bookkeeping step reads a world the ranks gathered wrong, a tally sums the kinetic
+/// energy or counts the contacts otherwise than the single process, or a rank other than 0 holds
+/// the world after the start.
 #[test]
 fn a_scene_runs_on_ranks_as_on_one_process() {
     let fresh = small_hopper;
@@ -277,21 +278,27 @@ fn a_scene_runs_on_ranks_as_on_one_process() {
     for size in [2, 3] {
         let ends = Threads::run(size, 1, |comm| {
             let mut run = RankRun::new(fresh(), comm).expect("a run on ranks");
+            let lead = run.rank().rank().0 == 0;
             while !run.finished() {
                 run.steps(u64::MAX).expect("the hopper runs on ranks");
+                // Only the lead holds the world (gathered at the outputs); the others their share.
+                assert!(lead || run.run.world.particles.is_empty(), "a rank other than 0 holds the world");
             }
             ((run.gathers(), run.reinsertions()), run.run)
         });
         let (((tallied, gathered), (planned, partial)), end) = (ends[0].0, &ends[0].1);
-        // Every reinsertion but those at an output was planned from the ranks' grains, most of
-        // them from the packing's top layers.
+        // Every reinsertion (one each 5 ms of the 150 ms) was planned from the ranks' grains, not
+        // the world, some from the packing's top layers alone (150 grains make a shallow packing).
+        let d = &single.scene.discharge;
+        let reinsertions = (d.duration / d.reinsert_interval).round() as u64;
         assert!(
-            planned > 0 && 2 * partial > planned,
-            "{size} ranks: {planned} reinsertions planned without the world, {partial} from the top layers"
+            planned == reinsertions && partial > 0,
+            "{size} ranks: {planned} of {reinsertions} reinsertions planned without the world, {partial} from the top layers"
         );
-        // Most energy rows were summed from the ranks' tallies, not from a gathered world.
+        // Every energy row was summed from the ranks' tallies, the opening's included; no rank
+        // gathered the world but rank 0 at the outputs.
         assert!(
-            tallied > 0 && tallied + gathered >= end.energy.len() as u64 && gathered < end.energy.len() as u64,
+            tallied == end.energy.len() as u64 && gathered == 0,
             "{size} ranks: {tallied} rows tallied, {gathered} worlds gathered, {} energy rows",
             end.energy.len()
         );

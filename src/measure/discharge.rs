@@ -181,6 +181,29 @@ pub fn packing_fraction(
     z_high: f64,
     radius_at: impl Fn(f64) -> f64,
 ) -> Option<f64> {
+    packing_fraction_of(slab_volumes(p, 0..p.len(), density, z_low, z_high), z_low, z_high, radius_at)
+}
+
+/// The volumes (m³) of the grains `range` of `p` whose centres lie between heights `z_low` and
+/// `z_high` (m), in their order: each one's mass over `density` (kg/m³).
+pub fn slab_volumes(
+    p: &Particles,
+    range: std::ops::Range<usize>,
+    density: f64,
+    z_low: f64,
+    z_high: f64,
+) -> impl Iterator<Item = f64> + '_ {
+    range.filter(move |&i| (z_low..z_high).contains(&p.position[i].z)).map(move |i| p.mass[i] / density)
+}
+
+/// [`packing_fraction`] from the grains' volumes (m³, [`slab_volumes`]), added in their order: the
+/// same bits from the volumes of every rank of a distributed run, joined in the order.
+pub fn packing_fraction_of(
+    volumes: impl Iterator<Item = f64>,
+    z_low: f64,
+    z_high: f64,
+    radius_at: impl Fn(f64) -> f64,
+) -> Option<f64> {
     if z_high <= z_low {
         return None;
     }
@@ -188,8 +211,7 @@ pub fn packing_fraction(
     let h = (z_high - z_low) / slices as f64;
     let volume: f64 =
         (0..slices).map(|k| std::f64::consts::PI * radius_at(z_low + (k as f64 + 0.5) * h).powi(2) * h).sum();
-    let grains: f64 =
-        (0..p.len()).filter(|&i| (z_low..z_high).contains(&p.position[i].z)).map(|i| p.mass[i] / density).sum();
+    let grains: f64 = volumes.sum();
     (volume > 0.0).then(|| grains / volume)
 }
 

@@ -128,8 +128,18 @@ fn mem_available() -> Option<u64> {
 /// The peak resident memory of this process so far (`VmHWM` of /proc/self/status, bytes); None
 /// off Linux.
 pub fn peak_memory() -> Option<u64> {
+    status_bytes("VmHWM:")
+}
+
+/// The resident memory of this process now (`VmRSS` of /proc/self/status, bytes); None off Linux.
+pub fn resident_memory() -> Option<u64> {
+    status_bytes("VmRSS:")
+}
+
+/// A size in kB of /proc/self/status, in bytes.
+fn status_bytes(key: &str) -> Option<u64> {
     let text = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
 }

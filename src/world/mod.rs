@@ -584,6 +584,33 @@ impl<L: ContactLaw> World<L> {
         }
     }
 
+    /// This world without its grains, their list and the scratch of the last force evaluation:
+    /// its walls, laws, clock and settings (what a world gathered from the ranks of a distributed
+    /// run starts from, and what a rank keeps of its run's world between two outputs).
+    pub(crate) fn without_grains(&self) -> World<L> {
+        World {
+            particles: Particles::new(self.particles.orientation.is_some()),
+            walls: self.walls.clone(),
+            law: self.law,
+            wall_law: self.wall_law,
+            rolling: self.rolling,
+            gravity: self.gravity,
+            dt: self.dt,
+            time: self.time,
+            step_count: self.step_count,
+            integrator: self.integrator,
+            neighbours: self.neighbours.settings(),
+            sort_grains: self.sort_grains,
+            pair_out: Vec::new(),
+            wall_out: Vec::new(),
+            views: Vec::new(),
+            shapes: Vec::new(),
+            keep_pair_forces: self.keep_pair_forces,
+            clumps: self.clumps.clone(),
+            initialised: self.initialised,
+        }
+    }
+
     /// Heap memory held by the state and its scratch arrays (bytes): the per-grain arrays, the
     /// neighbour and wall lists with their history, and the per-slot force buffers (capacities).
     pub fn heap_bytes(&self) -> usize {
