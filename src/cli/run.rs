@@ -128,45 +128,88 @@ impl Place {
         Ok(if ranks > 1 { Place::Threads(ranks) } else { Place::One })
     }
 
-    /// Whether this process writes the outputs and prints (all but MPI ranks other than 0).
-    fn leads(&self) -> bool {
-        match self {
-            #[cfg(feature = "mpi")]
-            Place::Mpi(m) => m.rank() == 0,
-            _ => true,
+    /// On the lead, when it cannot start the run: the other MPI processes, which wait for it
+    /// ([`follow`]), stop with an error too.
+    fn abandon(&self) {
+        #[cfg(feature = "mpi")]
+        if let Place::Mpi(m) = self {
+            sablier::distributed::abandon_run(m);
         }
+    }
+}
+
+/// On an MPI process other than rank 0: the run rank 0 starts (new or resumed), received without
+/// its grains and stepped on this rank's share of them ([`RankRun::follow`]); rank 0 alone reads
+/// the scene's checkpoint, fills the container and writes.
+#[cfg(feature = "mpi")]
+fn follow(mpi: sablier::distributed::mpi::Mpi, log: String) -> Result<i32, Error> {
+    struct Follow {
+        mpi: sablier::distributed::mpi::Mpi,
+        log: String,
+    }
+    impl RunVisitor for Follow {
+        type Output = Result<i32, Error>;
+        fn visit<L: SceneLaw>(mut self, run: Run<L>) -> Self::Output {
+            let ranked = RankRun::follow(run, self.mpi)?;
+            drive(ranked, None, true, &mut self.log)
+        }
+    }
+    let bytes = sablier::distributed::receive_run(&mpi)?;
+    checkpoint::visit_bytes(&bytes, "rank 0's run", Follow { mpi, log })?
+}
+
+/// The other MPI processes of a run this process does not lead, if it is one: [`follow`].
+fn follows(place: Place) -> Result<Result<i32, Error>, Place> {
+    match place {
+        #[cfg(feature = "mpi")]
+        Place::Mpi(m) if m.rank() != 0 => Ok(follow(m, String::new())),
+        p => Err(p),
     }
 }
 
 /// Drive `run` to its end where `place` says, the outputs written through `writer` (the lead
 /// process's; none on the others).
+/// The lead's run and writer, `started` (an error: the others are told, [`Place::abandon`]). On
+/// ranks, rank 0 deals the run to the others ([`RankRun::lead`]), which never hold the whole of
+/// its grains.
 fn drive_ranked<L: SceneLaw>(
-    run: Run<L>,
-    writer: Option<RunWriter>,
+    started: Result<(Run<L>, RunWriter), Error>,
     quiet: bool,
     place: Place,
     log: &mut String,
 ) -> Result<i32, Error> {
+    let (run, writer) = match started {
+        Ok(s) => s,
+        Err(e) => {
+            place.abandon();
+            return Err(e);
+        }
+    };
     match place {
         #[cfg(feature = "mpi")]
         Place::Mpi(mpi) => {
             let (size, me) = (mpi.size(), mpi.rank());
             log.push_str(&format!("on {size} MPI processes (rank {me})\n"));
-            let lead = writer.is_some();
-            let ranked = RankRun::new(run, mpi)?;
-            drive(ranked, writer, quiet || !lead, log)
+            let ranked = RankRun::lead(run, mpi)?;
+            drive(ranked, Some(writer), quiet, log)
         }
-        Place::One => drive(run, writer, quiet, log),
+        Place::One => drive(run, Some(writer), quiet, log),
         Place::Threads(ranks) => {
             log.push_str(&format!("on {ranks} ranks (threads of this process)\n"));
             let threads = rayon::current_num_threads().div_ceil(ranks).max(1);
-            let writer = std::sync::Mutex::new(writer);
+            let started = std::sync::Mutex::new(Some((run, writer)));
             let log0 = log.clone();
             let codes = Threads::run(ranks, threads, |comm| {
-                let lead = comm.rank() == 0;
-                let w = if lead { writer.lock().expect("the writer's lock").take() } else { None };
                 let mut log = log0.clone();
-                RankRun::new(run.clone(), comm).and_then(|r| drive(r, w, quiet || !lead, &mut log))
+                if comm.rank() == 0 {
+                    let (run, writer) = started.lock().expect("the run's lock").take().expect("rank 0's run");
+                    RankRun::lead(run, comm).and_then(|r| drive(r, Some(writer), quiet, &mut log))
+                } else {
+                    sablier::distributed::receive_run(&comm)
+                        .and_then(|bytes| checkpoint::from_bytes::<L>(&bytes, "rank 0's run"))
+                        .and_then(|husk| RankRun::follow(husk, comm))
+                        .and_then(|r| drive(r, None, true, &mut log))
+                }
             });
             codes.into_iter().next().expect("rank 0")
         }
@@ -181,32 +224,48 @@ pub(crate) fn new_run(
     flags: Flags,
 ) -> Result<i32, Error> {
     let Flags { overwrite, force, ignore_resources, quiet, ranks } = flags;
-    let place = Place::of(ranks)?;
-    // Only the lead process touches the output folder and prints.
-    let lead = place.leads();
-    let quiet = quiet || !lead;
-    let mut scene = crate::load(scene.as_deref(), sets)?;
-    if let Some(s) = seed {
-        scene.seed = s;
-    }
-    let advice = scene.advice()?;
-    let dt = scene.time_step()?;
-    if !force {
-        advice.check(dt)?;
-    }
-    let dir = match out {
-        Some(o) => o,
-        None => free_folder(PathBuf::from("runs").join(&scene.name)),
+    // The MPI processes other than rank 0 wait for the run it starts; it alone loads the scene,
+    // fills the container, touches the output folder and prints.
+    let place = match follows(Place::of(ranks)?) {
+        Ok(followed) => return followed,
+        Err(place) => place,
     };
-    if !ignore_resources && lead {
-        scene.resources().check(&Free::for_output(&dir))?;
-    }
-    if overwrite && dir.exists() && lead {
-        if !dir.join("scene.toml").exists() {
-            return Err(Error::invalid("out", dir.display(), "a sablier run folder (with scene.toml) to overwrite"));
+    let prepared = (|| -> Result<_, Error> {
+        let mut scene = crate::load(scene.as_deref(), sets)?;
+        if let Some(s) = seed {
+            scene.seed = s;
         }
-        std::fs::remove_dir_all(&dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
-    }
+        let advice = scene.advice()?;
+        let dt = scene.time_step()?;
+        if !force {
+            advice.check(dt)?;
+        }
+        let dir = match out {
+            Some(o) => o,
+            None => free_folder(PathBuf::from("runs").join(&scene.name)),
+        };
+        if !ignore_resources {
+            scene.resources().check(&Free::for_output(&dir))?;
+        }
+        if overwrite && dir.exists() {
+            if !dir.join("scene.toml").exists() {
+                return Err(Error::invalid(
+                    "out",
+                    dir.display(),
+                    "a sablier run folder (with scene.toml) to overwrite",
+                ));
+            }
+            std::fs::remove_dir_all(&dir).map_err(|e| Error::Io { path: dir.display().to_string(), source: e })?;
+        }
+        Ok((scene, advice, dt, dir))
+    })();
+    let (scene, advice, dt, dir) = match prepared {
+        Ok(p) => p,
+        Err(e) => {
+            place.abandon();
+            return Err(e);
+        }
+    };
     let mut log = format!("{advice}\n");
     if !quiet {
         println!("{advice}");
@@ -222,9 +281,9 @@ pub(crate) fn new_run(
     impl LawVisitor for New<'_> {
         type Output = Result<i32, Error>;
         fn visit<L: SceneLaw>(self) -> Self::Output {
-            let run = Run::<L>::new(self.scene, self.dt)?;
-            let writer = if self.place.leads() { Some(RunWriter::create(self.dir, &run, false)?) } else { None };
-            drive_ranked(run, writer, self.quiet, self.place, self.log)
+            let started = Run::<L>::new(self.scene, self.dt)
+                .and_then(|run| RunWriter::create(self.dir, &run, false).map(|writer| (run, writer)));
+            drive_ranked(started, self.quiet, self.place, self.log)
         }
     }
     let model = scene.model.clone();
@@ -235,19 +294,29 @@ pub(crate) fn resume_run(dir: &Path, quiet: bool, ranks: usize) -> Result<i32, E
     struct Resume<'a> {
         dir: &'a Path,
         quiet: bool,
-        place: Place,
+        /// Taken by the visit: still here if the checkpoint could not be read.
+        place: &'a std::cell::Cell<Option<Place>>,
         log: String,
     }
     impl RunVisitor for Resume<'_> {
         type Output = Result<i32, Error>;
         fn visit<L: SceneLaw>(mut self, run: Run<L>) -> Self::Output {
-            let writer = if self.place.leads() { Some(RunWriter::create(self.dir, &run, true)?) } else { None };
-            drive_ranked(run, writer, self.quiet || !self.place.leads(), self.place, &mut self.log)
+            let place = self.place.take().expect("the place, for one visit");
+            let started = RunWriter::create(self.dir, &run, true).map(|writer| (run, writer));
+            drive_ranked(started, self.quiet, place, &mut self.log)
         }
     }
     let log = format!("resumed from {}\n", dir.join("checkpoint.bin").display());
-    let place = Place::of(ranks)?;
-    checkpoint::visit(&dir.join("checkpoint.bin"), Resume { dir, quiet, place, log })?
+    // As for a new run, rank 0 alone reads the checkpoint; the others wait for its run.
+    let place = match follows(Place::of(ranks)?) {
+        Ok(followed) => return followed,
+        Err(place) => std::cell::Cell::new(Some(place)),
+    };
+    let result = checkpoint::visit(&dir.join("checkpoint.bin"), Resume { dir, quiet, place: &place, log });
+    if let Some(p) = place.take() {
+        p.abandon();
+    }
+    result?
 }
 
 fn append_log(dir: &Path, text: &str) {

@@ -38,8 +38,8 @@
 //! does its bookkeeping on what they gather of the grains.
 //!
 //! Limits today: spheres (no clumps); the reinsertion of fallen grains (not their removal); the
-//! grains given whole to every rank at the start and gathered by every rank at the opening, then
-//! held whole by rank 0 alone, for the outputs ([`RankRun`]); slabs along z only, so at most one rank per cell layer. Each step's ghosts go
+//! world held whole by rank 0, which fills it (or reads it) and deals it, and gathers it for the
+//! outputs ([`RankRun`], [`Rank::scattered`]); slabs along z only, so at most one rank per cell layer. Each step's ghosts go
 //! between neighbours only; a rebuild's migration is an all-to-all (a recut may move a grain to
 //! any rank).
 
@@ -52,7 +52,7 @@ mod run;
 mod slabs;
 
 pub use comm::{Comm, Threads};
-pub use run::RankRun;
+pub use run::{RankRun, abandon_run, receive_run};
 
 use crate::contact::{ContactLaw, TangentialHistory};
 use crate::neighbour::{Carried, Global, GridFrame};
@@ -232,12 +232,7 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
 
     /// [`Rank::new`], the cut balancing `balance`.
     pub fn with_balance(mut world: World<L>, comm: C, balance: Balance) -> Result<Self, Error> {
-        if world.clumps.is_some() {
-            return Err(Error::invalid("clumps", "clump bodies", "spheres in a distributed run"));
-        }
-        if !world.sort_grains {
-            return Err(Error::invalid("sort_grains", false, "true in a distributed run (the grains in cell order)"));
-        }
+        Self::check(&world)?;
         if world.neighbours.builds != 0 {
             return Self::restricted(world, comm, balance);
         }
@@ -245,9 +240,29 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
         let (rank, size) = (comm.rank(), comm.size());
         let mine: Vec<usize> = (rank..n).step_by(size).collect();
         world.particles = world.particles.subset(&mine);
+        Self::fresh(world, mine.iter().map(|&i| i as u64).collect(), n, comm, balance)
+    }
+
+    /// What a distributed run needs of its world (or of the world without its grains, which
+    /// keeps these settings): spheres, grains sorted by cell at rebuilds.
+    fn check(world: &World<L>) -> Result<(), Error> {
+        if world.clumps.is_some() {
+            return Err(Error::invalid("clumps", "clump bodies", "spheres in a distributed run"));
+        }
+        if !world.sort_grains {
+            return Err(Error::invalid("sort_grains", false, "true in a distributed run (the grains in cell order)"));
+        }
+        Ok(())
+    }
+
+    /// A fresh world's rank (its list never built), from its grains in `world` (those of the
+    /// single process's indices `gidx`, of `total`): the first rebuild cuts the layers and sends
+    /// every grain to its owner (a collective).
+    fn fresh(world: World<L>, gidx: Vec<u64>, total: usize, comm: C, balance: Balance) -> Result<Self, Error> {
+        let n = total;
         let part = Part {
-            owned: 0..mine.len(),
-            gidx: mine.iter().map(|&i| i as u64).collect(),
+            owned: 0..gidx.len(),
+            gidx,
             comm,
             layers: Vec::new(),
             sends: Vec::new(),

@@ -68,6 +68,10 @@ impl Comm for Mpi {
         let count = Count::try_from(bytes.len()).expect("a message below 2 GiB");
         let mut counts = vec![0 as Count; size];
         self.world.all_gather_into(&count, &mut counts[..]);
+        if counts.iter().all(|&c| c == 0) {
+            // Nothing to gather (Open MPI refuses a varcount gather of no bytes at all).
+            return vec![Vec::new(); size];
+        }
         let displs = displacements(&counts);
         let mut buf = vec![0u8; counts.iter().map(|&c| c as usize).sum()];
         {

@@ -16,22 +16,66 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
     /// slots between them kept with their history, reference positions and reaches.
     pub(super) fn restricted(world: World<L>, comm: C, balance: Balance) -> Result<Self, Error> {
         let gear = matches!(world.integrator, crate::integrate::Integrator::Gear5(_));
-        let mut part = Part {
-            owned: 0..0,
-            gidx: Vec::new(),
-            comm,
-            layers: Vec::new(),
-            sends: Vec::new(),
-            recvs: Vec::new(),
-            total: 0,
-            cost: Cost::default(),
-            gear,
-            balance,
-            since: 0.0,
-            history: Vec::new(),
-        };
+        let mut part = Part::empty(comm, balance, gear);
         let world = part.restrict(world)?;
         Ok(Rank { world, part })
+    }
+
+    /// [`Rank::with_balance`] from a world given to rank 0 alone (`world`: none on the others),
+    /// which sends each rank its share, so that no other rank ever holds the whole world (a
+    /// collective). `husk` is that world without its grains ([`World::without_grains`]), on
+    /// every rank. The same bits as [`Rank::with_balance`] from the world given to all: a fresh
+    /// world's grains dealt in blocks of the order (the first rebuild cuts the layers whatever
+    /// the deal), a world that has run cut as it cuts it.
+    pub fn scattered(world: Option<&World<L>>, husk: World<L>, comm: C, balance: Balance) -> Result<Self, Error> {
+        Self::check(&husk)?;
+        let (me, size) = (comm.rank(), comm.size());
+        let fresh = husk.neighbours.builds == 0;
+        // Rank 0 deals the shares; a share it cannot make stops every rank with its error.
+        let mut own = None;
+        if me == 0 {
+            let Some(w) = world else {
+                let what = "rank 0 was given no world to deal".to_string();
+                for r in 1..size {
+                    comm.send(r, encode(&Err::<Start, String>(what.clone())));
+                }
+                return Err(Error::Distributed { rank: 0, size, what });
+            };
+            let n = w.particles.len();
+            for r in 0..size {
+                let start = if fresh {
+                    // A block of the order each (the fill's order is by height, close to the
+                    // layers the first rebuild cuts), so that the rebuild moves few grains.
+                    let mine: Vec<usize> = (n * r / size..n * (r + 1) / size).collect();
+                    Ok(Start::Fresh(w.particles.subset(&mine), mine.iter().map(|&i| i as u64).collect(), n))
+                } else {
+                    Share::of(w, r, size).map(Start::Built).map_err(|e| e.to_string())
+                };
+                if r == 0 {
+                    own = Some(start);
+                } else {
+                    comm.send(r, encode(&start));
+                }
+            }
+        }
+        let start = match own {
+            Some(s) => s,
+            None => decode::<Result<Start, String>>(&comm.recv(0)),
+        };
+        match start.map_err(|what| Error::Distributed { rank: 0, size, what })? {
+            Start::Fresh(particles, gidx, n) => {
+                let mut w = husk;
+                w.particles = particles;
+                w.restore_scratch();
+                Self::fresh(w, gidx, n, comm, balance)
+            }
+            Start::Built(share) => {
+                let mut part =
+                    Part::empty(comm, balance, matches!(husk.integrator, crate::integrate::Integrator::Gear5(_)));
+                let world = part.adopt(share, husk)?;
+                Ok(Rank { world, part })
+            }
+        }
     }
 
     /// Continue from `world` (given whole to every rank, its list built), as [`Rank::new`] does
@@ -44,13 +88,106 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
 }
 
 impl<C: Comm> Part<C> {
+    /// A part that holds nothing yet, for `comm`, balancing `balance`, Gear-5 or not (`gear`).
+    fn empty(comm: C, balance: Balance, gear: bool) -> Self {
+        Part {
+            owned: 0..0,
+            gidx: Vec::new(),
+            comm,
+            layers: Vec::new(),
+            sends: Vec::new(),
+            recvs: Vec::new(),
+            total: 0,
+            cost: Cost::default(),
+            gear,
+            balance,
+            since: 0.0,
+            history: Vec::new(),
+        }
+    }
+
     /// This rank's share of `world` (given whole, its list built): grains `n r / P .. n (r + 1) / P`
     /// of its order owned, their partners as ghosts, the list's slots between them kept with
     /// their history, reference positions and reaches; the ghost exchange and the slabs set up,
     /// the initial forces evaluated if they were not. Returns the rank's world.
     fn restrict<L: ContactLaw>(&mut self, mut world: World<L>) -> Result<World<L>, Error> {
+        let share = Share::of(&world, self.comm.rank(), self.comm.size())?;
+        world.particles = Particles::new(world.particles.orientation.is_some());
+        world.neighbours = world.neighbours.settings();
+        self.adopt(share, world)
+    }
+
+    /// Take `share` (this rank's, [`Share::of`]) as this rank's part, its grains and list into
+    /// `world` (the run's world without its grains, [`World::without_grains`]): the slabs set up,
+    /// the initial forces evaluated if they were not, the ghosts exchanged (a collective).
+    fn adopt<L: ContactLaw>(&mut self, share: Share, mut world: World<L>) -> Result<World<L>, Error> {
+        let Share { particles, mut list, reach, pair_rolling, wall_rolling, owned, gidx, sends, recvs, total, offset } =
+            share;
+        // What the list's serde form leaves out: its switches (the run's, as `world` has them),
+        // the reaches, the rolling springs and the start of each grain's slots.
+        let settings = &world.neighbours;
+        (list.keep_history, list.keep_rolling, list.all_wall_candidates) =
+            (settings.keep_history, settings.keep_rolling, settings.all_wall_candidates);
+        if !reach.is_empty() {
+            list.set_reach(reach);
+        }
+        (list.pair_rolling, list.wall_rolling) = (pair_rolling, wall_rolling);
+        list.ensure_pair_start(particles.len());
+        world.particles = particles;
+        world.neighbours = list;
+        world.restore_scratch();
+        self.owned = owned;
+        self.gidx = gidx;
+        self.sends = sends;
+        self.recvs = recvs;
+        self.total = total;
+        self.since = 0.0;
+        self.set_slabs(&mut world, offset);
+        world.initialise();
+        self.exchange(&mut world.particles, None, false)?;
+        Ok(world)
+    }
+}
+
+/// What rank `me` of `size` takes of a world that has run (its list built): its grains and their
+/// list, and its part of the decomposition ([`Part::restrict`]). Rank 0 of a scattered start
+/// ([`Rank::scattered`]) finds every rank's and sends it.
+#[derive(Serialize, Deserialize)]
+struct Share {
+    particles: Particles,
+    /// The list, less what its serde form leaves out (carried apart below).
+    list: crate::neighbour::NeighbourList,
+    /// Each grain's reach (m², [`crate::neighbour::NeighbourList::reach`]; empty: none).
+    reach: Vec<f64>,
+    /// The rolling spring of each pair slot and wall slot (N m; empty: none).
+    pair_rolling: Vec<Vec3>,
+    wall_rolling: Vec<Vec3>,
+    /// The rank's part of the decomposition, as [`Part`] holds it: owned grains, their indices
+    /// in the order, the ghost exchange, the grain count.
+    owned: Range<usize>,
+    gidx: Vec<u64>,
+    sends: Vec<(usize, Vec<usize>)>,
+    recvs: Vec<(usize, Range<usize>)>,
+    total: usize,
+    /// The single process's index of the first owned grain.
+    offset: u64,
+}
+
+/// What rank 0 of a scattered start sends each rank ([`Rank::scattered`]): a fresh world's grains
+/// for it (with their indices in the order, and the grain count), or its share of a world that
+/// has run.
+// One message per rank, made once at the start: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Serialize, Deserialize)]
+enum Start {
+    Fresh(Particles, Vec<u64>, usize),
+    Built(Share),
+}
+
+impl Share {
+    /// Rank `me`'s share of `world` among `size` ranks.
+    fn of<L: ContactLaw>(world: &World<L>, me: usize, size: usize) -> Result<Share, Error> {
         let n = world.particles.len();
-        let (me, size) = (self.comm.rank(), self.comm.size());
         if world.neighbours.reference.len() != n {
             return Err(Error::invalid(
                 "world",
@@ -58,7 +195,6 @@ impl<C: Comm> Part<C> {
                 "a world whose list is built for its grains",
             ));
         }
-        world.neighbours.ensure_pair_start(n);
         let start = |r: usize| n * r / size;
         let owner = |i: usize| (0..size).find(|&r| i < start(r + 1)).expect("every grain has an owner");
         let (s, e) = (start(me), start(me + 1));
@@ -119,8 +255,7 @@ impl<C: Comm> Part<C> {
             list.set_reach(idx.iter().map(|&i| nl.reach()[i]).collect());
         }
         list.ensure_pair_start(idx.len());
-        world.particles = world.particles.subset(&idx);
-        world.neighbours = list;
+        let particles = world.particles.subset(&idx);
 
         let owned = idx.partition_point(|&i| i < s)..idx.partition_point(|&i| i < e);
         let mut recvs = Vec::new();
@@ -143,16 +278,23 @@ impl<C: Comm> Part<C> {
                 (q, v.into_iter().map(|i| map[i] as usize).collect())
             })
             .collect();
-        self.owned = owned;
-        self.gidx = idx.iter().map(|&i| i as u64).collect();
-        self.sends = sends;
-        self.recvs = recvs;
-        self.total = n;
-        self.since = 0.0;
-        self.set_slabs(&mut world, s as u64);
-        world.initialise();
-        self.exchange(&mut world.particles, None, false)?;
-        Ok(world)
+        let gidx = idx.iter().map(|&i| i as u64).collect();
+        let reach = list.reach().to_vec();
+        let (pair_rolling, wall_rolling) =
+            (std::mem::take(&mut list.pair_rolling), std::mem::take(&mut list.wall_rolling));
+        Ok(Share {
+            particles,
+            list,
+            reach,
+            pair_rolling,
+            wall_rolling,
+            owned,
+            gidx,
+            sends,
+            recvs,
+            total: n,
+            offset: s as u64,
+        })
     }
 }
 

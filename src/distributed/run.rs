@@ -24,13 +24,16 @@
 //!   rank 0 alone ([`Rank::gather_world_to`]), which writes it;
 //! - a grain out of the container: the world, on every rank, to fail with the grain named.
 //!
-//! Every rank is given the whole run at the start (or its checkpoint); from then on rank 0 alone
-//! holds the world (gathered at the outputs), and the others hold their share of the grains and
-//! no more ([`RankRun::run`]).
+//! Rank 0 alone fills the container or reads the checkpoint, and deals the run to the others
+//! ([`RankRun::lead`], [`RankRun::follow`]: the run without its grains, and each rank its share of
+//! them); from then on rank 0 alone holds the world (gathered at the outputs), and the others
+//! their share of the grains and no more ([`RankRun::run`]). [`RankRun::new`] starts from the run
+//! given whole to every rank instead, with the same bits.
 
-use super::{Comm, Rank};
+use super::{Balance, Comm, Rank};
 use crate::Error;
 use crate::Vec3;
+use crate::io::checkpoint;
 use crate::run::{Due, Gathered, Measured, Opening, Run, Tally};
 use crate::scene::{SceneLaw, resources};
 
@@ -53,13 +56,7 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
     /// of `comm`. Needs the reinsertion of fallen grains (the removal without it is not
     /// distributed yet) and spheres.
     pub fn new(mut run: Run<L>, comm: C) -> Result<Self, Error> {
-        if !run.scene.discharge.reinsert {
-            return Err(Error::invalid(
-                "discharge.reinsert",
-                false,
-                "true in a distributed run (the removal of fallen grains is not distributed yet)",
-            ));
-        }
+        Self::check(&run)?;
         // Rank 0 keeps the world it was given (what its outputs know until the first gather);
         // the others give theirs to their rank, which keeps its share of it.
         let world = if comm.rank() == 0 {
@@ -70,6 +67,44 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
         };
         let rank = Rank::new(world, comm)?;
         Ok(RankRun { run, rank, tallies: (0, 0), reinsertions: (0, 0) })
+    }
+
+    /// [`RankRun::new`] without the whole world on the other ranks: on rank 0, which holds `run`
+    /// (a collective, with [`RankRun::follow`] on the others). It sends them the run without its
+    /// grains ([`checkpoint::to_bytes`] of it: every rank's bookkeeping) and each its share of the
+    /// grains ([`Rank::scattered`]). The same run, bit for bit, as [`RankRun::new`] on every rank.
+    pub fn lead(mut run: Run<L>, comm: C) -> Result<Self, Error> {
+        let husk = run.world.without_grains();
+        let world = std::mem::replace(&mut run.world, husk);
+        let bytes = checkpoint::to_bytes(&run);
+        run.world = world;
+        comm.allgather(bytes);
+        Self::check(&run)?;
+        let husk = run.world.without_grains();
+        let rank = Rank::scattered(Some(&run.world), husk, comm, Balance::default())?;
+        Ok(RankRun { run, rank, tallies: (0, 0), reinsertions: (0, 0) })
+    }
+
+    /// On a rank other than 0, the run that rank 0 sends ([`RankRun::lead`]), a collective: the
+    /// run's bytes without its grains, as [`receive_run`] got them and
+    /// [`checkpoint::visit_bytes`] read them (`run`), then this rank's share of the grains.
+    pub fn follow(run: Run<L>, comm: C) -> Result<Self, Error> {
+        Self::check(&run)?;
+        let husk = run.world.without_grains();
+        let rank = Rank::scattered(None, husk, comm, Balance::default())?;
+        Ok(RankRun { run, rank, tallies: (0, 0), reinsertions: (0, 0) })
+    }
+
+    /// What a distributed run needs of its scene: the reinsertion of fallen grains.
+    fn check(run: &Run<L>) -> Result<(), Error> {
+        if !run.scene.discharge.reinsert {
+            return Err(Error::invalid(
+                "discharge.reinsert",
+                false,
+                "true in a distributed run (the removal of fallen grains is not distributed yet)",
+            ));
+        }
+        Ok(())
     }
 
     /// True once the discharge is over.
@@ -104,6 +139,13 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
             } else {
                 if self.run.opens_with(tally.kinetic_energy(), tally.kinetic.len()) {
                     gathered.opening = Some(self.opening(tally.top, tally.ids));
+                    // The opening's step makes the first outflow count, from the grains below
+                    // the counting plane then (any that went through the closed plate).
+                    let plane = self.run.container.z_orifice - self.run.scene.reinsert_below();
+                    let (p, own) = (&w.particles, self.rank.owned_range());
+                    let mine: Vec<(u32, f64)> =
+                        own.filter(|&i| p.position[i].z < plane).map(|i| (p.id[i], p.mass[i])).collect();
+                    gathered.crossed.get_or_insert_with(|| self.rank.gather_all(&mine).concat());
                 }
                 gathered.measured = Some(Measured { tally, builds: nl.builds });
                 self.tallies.0 += 1;
@@ -262,4 +304,25 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
     pub fn rank(&self) -> &Rank<L, C> {
         &self.rank
     }
+}
+
+/// On a rank other than 0, the bytes of the run without its grains that rank 0 sends
+/// ([`RankRun::lead`]), for [`checkpoint::visit_bytes`]; an error if rank 0 could not start the
+/// run ([`abandon_run`]). A collective.
+pub fn receive_run(comm: &impl Comm) -> Result<Vec<u8>, Error> {
+    let bytes = comm.allgather(Vec::new()).swap_remove(0);
+    if bytes.is_empty() {
+        return Err(Error::Distributed {
+            rank: 0,
+            size: comm.size(),
+            what: "rank 0 could not start the run (its output says why)".into(),
+        });
+    }
+    Ok(bytes)
+}
+
+/// On rank 0, when it cannot start the run: tells the others ([`receive_run`] fails there) instead
+/// of [`RankRun::lead`]. A collective.
+pub fn abandon_run(comm: &impl Comm) {
+    comm.allgather(Vec::new());
 }

@@ -348,3 +348,48 @@ fn a_run_on_ranks_checkpointed_between_bookkeeping_steps_resumes_with_the_same_b
     assert!(energy(&resumed) == energy(&single), "the energy rows differ");
     assert!(outflow(&resumed) == outflow(&single), "the outflow counts differ");
 }
+
+/// A run dealt from rank 0 ([`RankRun::lead`] there, [`RankRun::follow`] on the others, which get
+/// the run without its grains and their share of them, never the world) is the run given whole
+/// to every rank, bit for bit: the small hopper on 2 and 3 thread ranks, fresh (its grains dealt
+/// before the first rebuild) and resumed in its discharge from the single process's world (its
+/// list cut among the ranks with its history), ends with the single process's grains, list and
+/// history, energy rows and outflow counts. Fails when a share is dealt to the wrong rank or
+/// loses a slot, when the run's bookkeeping does not reach the others, or when a rank other than 0
+/// holds the grains.
+#[test]
+fn a_run_dealt_from_rank_0_is_the_run_given_to_every_rank() {
+    use crate::run::Phase;
+    let single = small_hopper_to_the_end();
+    let mut midway = small_hopper();
+    while midway.phase != Phase::Discharging || midway.outflow.as_ref().map_or(0, |o| o.total()) < 10 {
+        midway.steps(u64::MAX).expect("the hopper runs");
+    }
+    let energy = |r: &Run<ThesisContact>| bincode::serialize(&r.energy).expect("rows serialise");
+    let outflow = |r: &Run<ThesisContact>| bincode::serialize(&r.outflow).expect("the counter serialises");
+    for (start, name) in [(small_hopper(), "fresh"), (midway, "resumed")] {
+        for size in [2, 3] {
+            let ends = Threads::run(size, 1, |comm| {
+                let lead = comm.rank() == 0;
+                let mut run = if lead {
+                    RankRun::lead(start.clone(), comm)
+                } else {
+                    let bytes = receive_run(&comm).expect("rank 0 sends the run");
+                    let husk = crate::io::checkpoint::from_bytes::<ThesisContact>(&bytes, "rank 0").expect("it reads");
+                    assert!(husk.world.particles.is_empty(), "rank 0 sent the grains with the run");
+                    RankRun::follow(husk, comm)
+                }
+                .expect("a run dealt from rank 0");
+                while !run.finished() {
+                    run.steps(u64::MAX).expect("the hopper runs on ranks");
+                    assert!(lead || run.run.world.particles.is_empty(), "a rank other than 0 holds the world");
+                }
+                run.run
+            });
+            let end = &ends[0];
+            same_world(&end.world, &single.world).unwrap_or_else(|e| panic!("{name}, {size} ranks: {e}"));
+            assert!(energy(end) == energy(&single), "{name}, {size} ranks: the energy rows differ");
+            assert!(outflow(end) == outflow(&single), "{name}, {size} ranks: the outflow counts differ");
+        }
+    }
+}
