@@ -525,16 +525,23 @@ impl<L: SceneLaw> Run<L> {
         let (low, high) = self.opening_slab(opening.top);
         self.packing_fraction =
             discharge::packing_fraction_of(opening.volumes.iter().copied(), low, high, |z| c.radius_at(z));
-        self.outflow = Some(OutflowCounter::new(
-            c.z_orifice - self.scene.reinsert_below(),
-            self.world.time,
-            self.scene.discharge.rate_bin,
-            opening.ids,
-        ));
+        self.outflow = Some(self.outflow_counter(opening.ids));
         self.world.set_wall_enabled(self.held_by(), false)?;
         self.open_step = Some(self.world.step_count);
         self.phase = if self.scene.discharge.duration > 0.0 { Phase::Discharging } else { Phase::Done };
         Ok(())
+    }
+
+    /// The outflow counter the opening starts, for grain ids below `ids`: its plane
+    /// [`Scene::reinsert_below`] under the orifice, its bins from now.
+    pub(crate) fn outflow_counter(&self, ids: usize) -> OutflowCounter {
+        let c = &self.container;
+        OutflowCounter::new(
+            c.z_orifice - self.scene.reinsert_below(),
+            self.world.time,
+            self.scene.discharge.rate_bin,
+            ids,
+        )
     }
 
     /// The wall the opening takes away: a hopper or silo opens its orifice (the plate); a pile

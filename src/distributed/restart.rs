@@ -77,14 +77,6 @@ impl<L: ContactLaw, C: Comm> Rank<L, C> {
             }
         }
     }
-
-    /// Continue from `world` (given whole to every rank, its list built), as [`Rank::new`] does
-    /// for a world that has run: a distributed run hands the ranks the world its bookkeeping changed
-    /// (grains reinserted, the orifice opened).
-    pub fn redistribute(&mut self, world: World<L>) -> Result<(), Error> {
-        self.world = self.part.restrict(world)?;
-        Ok(())
-    }
 }
 
 impl<C: Comm> Part<C> {

@@ -141,10 +141,7 @@ impl<L: SceneLaw, C: Comm> RankRun<L, C> {
                     gathered.opening = Some(self.opening(tally.top, tally.ids));
                     // The opening's step makes the first outflow count, from the grains below
                     // the counting plane then (any that went through the closed plate).
-                    let plane = self.run.container.z_orifice - self.run.scene.reinsert_below();
-                    let (p, own) = (&w.particles, self.rank.owned_range());
-                    let mine: Vec<(u32, f64)> =
-                        own.filter(|&i| p.position[i].z < plane).map(|i| (p.id[i], p.mass[i])).collect();
+                    let mine = self.run.outflow_counter(tally.ids).crossings(&w.particles, self.rank.owned_range());
                     gathered.crossed.get_or_insert_with(|| self.rank.gather_all(&mine).concat());
                 }
                 gathered.measured = Some(Measured { tally, builds: nl.builds });
